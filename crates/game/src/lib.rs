@@ -1,0 +1,219 @@
+//! # ddgame-game — the game definition
+//!
+//! The bottom of ddgame's data flow: everything above it (`hankel`, `backward`, `oracle`,
+//! `horizon`, the CLI) reads a validated [`Game`].
+//!
+//! A game of the paper (eq. 2.1–2.2) has N players; player i controls `m_i` inputs and pays
+//!
+//! J^i = ½ Σ_{t=1}^{T} δ_i^{t−1} [ (y_t − l^i_t)ᵀ Q^i (y_t − l^i_t) + Σ_j (u^j_t)ᵀ R^{ij} u^j_t ].
+//!
+//! The dynamics are unknown; what is known are offline input/output trajectories
+//! ([`Trajectory`]) and the initial window (u_ini, y_ini) ([`InitialWindow`]). A known system
+//! ([`System`]) may be attached for comparisons and for generating data.
+//!
+//! [`problem`] reads the JSON problem file of `interface.md` and validates it into a [`Game`];
+//! every rule broken is a [`GameError`] that names the field and what is wrong with it.
+
+mod error;
+mod matrix;
+pub mod problem;
+mod source;
+mod system;
+mod validate;
+
+pub use error::GameError;
+pub use matrix::{mat_from_rows, mat_to_rows, Rows};
+pub use source::{read_csv, read_npy, DataFile};
+pub use system::{uniform_inputs, System};
+
+use faer::{Col, Mat};
+
+/// Output reference l^i_t of one player.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Reference {
+    /// The same p-vector at every stage.
+    Constant(Col<f64>),
+    /// One p-vector per stage t = 1..len (column t−1 of a p × len matrix).
+    PerStage(Mat<f64>),
+}
+
+impl Reference {
+    /// l_t for stage `t` (1-based), or `None` when a per-stage reference is shorter than `t`.
+    pub fn at(&self, t: usize) -> Option<faer::ColRef<'_, f64>> {
+        match self {
+            Reference::Constant(l) => Some(l.as_ref()),
+            Reference::PerStage(l) => (t >= 1 && t <= l.ncols()).then(|| l.col(t - 1)),
+        }
+    }
+
+    /// Number of stages a per-stage reference covers (`None` for a constant one).
+    pub fn stages(&self) -> Option<usize> {
+        match self {
+            Reference::Constant(_) => None,
+            Reference::PerStage(l) => Some(l.ncols()),
+        }
+    }
+
+    /// The constant reference, or `None` when it varies with the stage.
+    pub fn constant(&self) -> Option<faer::ColRef<'_, f64>> {
+        match self {
+            Reference::Constant(l) => Some(l.as_ref()),
+            Reference::PerStage(_) => None,
+        }
+    }
+}
+
+/// One player's cost: Q^i, R^{ij} for every j, δ_i and l^i.
+#[derive(Clone, Debug)]
+pub struct Player {
+    /// Label in reports and plots.
+    pub name: String,
+    /// m_i, the number of inputs this player controls.
+    pub inputs: usize,
+    /// Q^i (p × p, symmetric positive semidefinite).
+    pub q: Mat<f64>,
+    /// R^{ij} for j = 1..N (m_j × m_j, symmetric; R^{ii} positive definite).
+    pub r: Vec<Mat<f64>>,
+    /// δ_i ∈ (0, 1].
+    pub discount: f64,
+    /// l^i_t.
+    pub reference: Reference,
+}
+
+/// One offline trajectory: `u` is len × m, `y` is len × p (row k is time step k + 1).
+#[derive(Clone, Debug)]
+pub struct Trajectory {
+    pub u: Mat<f64>,
+    pub y: Mat<f64>,
+}
+
+impl Trajectory {
+    /// Number of time steps.
+    pub fn len(&self) -> usize {
+        self.u.nrows()
+    }
+
+    /// True when the trajectory has no samples.
+    pub fn is_empty(&self) -> bool {
+        self.u.nrows() == 0
+    }
+}
+
+/// The initial window: T_ini rows of inputs and outputs, oldest first (u_{−T_ini+1} … u_0).
+#[derive(Clone, Debug)]
+pub struct InitialWindow {
+    pub u: Mat<f64>,
+    pub y: Mat<f64>,
+}
+
+impl InitialWindow {
+    /// col(u_ini, y_ini) in the layout of `interface.md`: all inputs oldest first, then all outputs.
+    pub fn stacked(&self) -> Col<f64> {
+        let (t_ini, m, p) = (self.u.nrows(), self.u.ncols(), self.y.ncols());
+        Col::from_fn(t_ini * (m + p), |k| {
+            if k < t_ini * m {
+                self.u[(k / m, k % m)]
+            } else {
+                let k = k - t_ini * m;
+                self.y[(k / p, k % p)]
+            }
+        })
+    }
+}
+
+/// A validated N-player linear-quadratic game with unknown dynamics.
+#[derive(Clone, Debug)]
+pub struct Game {
+    /// T_ini ≥ 1: the length of the initial window.
+    pub t_ini: usize,
+    pub players: Vec<Player>,
+    /// The offline trajectories w^1 … w^S.
+    pub data: Vec<Trajectory>,
+    pub initial: InitialWindow,
+    /// The true system, when it is known (for `known`, comparisons and `simulate`).
+    pub system: Option<System>,
+}
+
+impl Game {
+    /// Validates the parts into a game; every broken rule is a [`GameError`] naming the field.
+    pub fn new(
+        t_ini: usize,
+        players: Vec<Player>,
+        data: Vec<Trajectory>,
+        initial: InitialWindow,
+        system: Option<System>,
+    ) -> Result<Game, GameError> {
+        let game = Game {
+            t_ini,
+            players,
+            data,
+            initial,
+            system,
+        };
+        validate::validate(&game)?;
+        Ok(game)
+    }
+
+    /// N, the number of players.
+    pub fn n_players(&self) -> usize {
+        self.players.len()
+    }
+
+    /// m = Σ m_i, the total number of inputs.
+    pub fn m(&self) -> usize {
+        self.players.iter().map(|p| p.inputs).sum()
+    }
+
+    /// p, the number of outputs.
+    pub fn p(&self) -> usize {
+        self.players[0].q.nrows()
+    }
+
+    /// Offset of each player's inputs within u_t (player order).
+    pub fn input_offsets(&self) -> Vec<usize> {
+        offsets(self.players.iter().map(|p| p.inputs))
+    }
+
+    /// The cost part of the game, shared by the data-driven solver and the oracle.
+    pub fn costs(&self) -> Costs<'_> {
+        Costs {
+            players: &self.players,
+        }
+    }
+}
+
+/// Borrowed view of the players' costs (what `backward` and `oracle` need besides dynamics).
+#[derive(Clone, Copy, Debug)]
+pub struct Costs<'a> {
+    pub players: &'a [Player],
+}
+
+impl Costs<'_> {
+    /// Σ m_i.
+    pub fn m(&self) -> usize {
+        self.players.iter().map(|p| p.inputs).sum()
+    }
+
+    /// Offset of each player's inputs within u_t.
+    pub fn input_offsets(&self) -> Vec<usize> {
+        offsets(self.players.iter().map(|p| p.inputs))
+    }
+
+    /// True when every reference is constant.
+    pub fn constant_references(&self) -> bool {
+        self.players
+            .iter()
+            .all(|p| p.reference.constant().is_some())
+    }
+}
+
+fn offsets(sizes: impl Iterator<Item = usize>) -> Vec<usize> {
+    let mut acc = 0;
+    sizes
+        .map(|s| {
+            let o = acc;
+            acc += s;
+            o
+        })
+        .collect()
+}

@@ -1,0 +1,288 @@
+//! The problem file of `interface.md` (JSON), read with serde and validated into a [`Game`].
+//!
+//! Structural errors (wrong types, unknown fields) come back as [`GameError::Syntax`] with the
+//! JSON path of the offending value; rule violations as [`GameError::Invalid`] naming the field.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::matrix::{mat_from_rows, Rows};
+use crate::{source, Game, GameError, InitialWindow, Player, Reference, System, Trajectory};
+
+/// The problem file as written by users (before validation).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProblemFile {
+    pub t_ini: usize,
+    pub players: Vec<PlayerSpec>,
+    pub data: Vec<DataSpec>,
+    pub initial: WindowSpec,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub system: Option<SystemSpec>,
+}
+
+/// One player as written in the file.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlayerSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    pub inputs: usize,
+    pub q: Rows,
+    pub r: Vec<Rows>,
+    pub discount: f64,
+    pub reference: ReferenceSpec,
+}
+
+/// A reference: one p-vector, or one p-vector per stage.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ReferenceSpec {
+    Constant(Vec<f64>),
+    PerStage(Rows),
+}
+
+/// A matrix given inline (a list of rows) or as the name of a CSV or `.npy` file.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum MatrixSpec {
+    Inline(Rows),
+    File(String),
+}
+
+/// A column selection in a data file: a half-open 0-based range `[start, end]`, or header names.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum ColumnsSpec {
+    Range([usize; 2]),
+    Names(Vec<String>),
+}
+
+/// One offline trajectory: `u` and `y` (inline or files), or one file with column selections.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DataSpec {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u: Option<MatrixSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<MatrixSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub u_columns: Option<ColumnsSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y_columns: Option<ColumnsSpec>,
+}
+
+/// The initial window u_ini, y_ini: T_ini rows each, oldest first.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WindowSpec {
+    pub u: Rows,
+    pub y: Rows,
+}
+
+/// The known system and x_1.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SystemSpec {
+    pub a: Rows,
+    pub b: Rows,
+    pub c: Rows,
+    pub d: Rows,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x1: Option<Vec<f64>>,
+}
+
+/// Largest problem file read, in bytes: a bound on the memory a file can make us spend.
+pub const MAX_FILE_BYTES: u64 = 4 << 30;
+
+impl ProblemFile {
+    /// Parses JSON text; a structural error names the JSON path.
+    pub fn from_json(text: &str) -> Result<ProblemFile, GameError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            GameError::Syntax {
+                path: if path == "." {
+                    "problem file".into()
+                } else {
+                    path
+                },
+                line: inner.line(),
+                column: inner.column(),
+                message: clean_serde_message(&inner.to_string()),
+            }
+        })
+    }
+
+    /// Reads and parses a problem file.
+    pub fn read(path: &Path) -> Result<ProblemFile, GameError> {
+        let io = |e: std::io::Error| GameError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        };
+        let meta = std::fs::metadata(path).map_err(io)?;
+        if meta.len() > MAX_FILE_BYTES {
+            return Err(GameError::Io {
+                path: path.display().to_string(),
+                message: format!(
+                    "file is {} bytes, more than the {} bytes allowed",
+                    meta.len(),
+                    MAX_FILE_BYTES
+                ),
+            });
+        }
+        let text = std::fs::read_to_string(path).map_err(io)?;
+        ProblemFile::from_json(&text)
+    }
+
+    /// Validates into a [`Game`]. Data files named in `data` are read relative to `base_dir`.
+    pub fn into_game(self, base_dir: &Path) -> Result<Game, GameError> {
+        let p = self.players.first().map(|pl| pl.q.len()).unwrap_or(0);
+        let mut players = Vec::with_capacity(self.players.len());
+        for (i, spec) in self.players.iter().enumerate() {
+            players.push(player(i, spec, p)?);
+        }
+        let m: usize = players.iter().map(|pl| pl.inputs).sum();
+        let mut data = Vec::with_capacity(self.data.len());
+        for (s, spec) in self.data.iter().enumerate() {
+            data.push(trajectory(s, spec, base_dir, m, p)?);
+        }
+        let initial = InitialWindow {
+            u: matrix("initial.u", &self.initial.u, m)?,
+            y: matrix("initial.y", &self.initial.y, p)?,
+        };
+        let system = self.system.as_ref().map(system).transpose()?;
+        Game::new(self.t_ini, players, data, initial, system)
+    }
+
+    /// Reads, parses and validates a problem file (data files relative to its folder).
+    pub fn load(path: &Path) -> Result<Game, GameError> {
+        let base = path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
+        ProblemFile::read(path)?.into_game(&base)
+    }
+}
+
+fn clean_serde_message(s: &str) -> String {
+    // serde_json appends " at line L column C"; the error carries those separately.
+    match s.rfind(" at line ") {
+        Some(k) => s[..k].to_string(),
+        None => s.to_string(),
+    }
+}
+
+/// Checks that `rows` is rectangular with `ncols` columns (ncols = None: any common width).
+pub(crate) fn matrix(field: &str, rows: &Rows, ncols: usize) -> Result<faer::Mat<f64>, GameError> {
+    for (k, row) in rows.iter().enumerate() {
+        if row.len() != ncols {
+            return Err(GameError::invalid(
+                format!("{field}[{k}]"),
+                format!("row has {} entries, expected {ncols}", row.len()),
+            ));
+        }
+    }
+    Ok(mat_from_rows(rows, ncols))
+}
+
+fn width(rows: &Rows) -> usize {
+    rows.first().map(Vec::len).unwrap_or(0)
+}
+
+fn player(i: usize, spec: &PlayerSpec, p: usize) -> Result<Player, GameError> {
+    let f = |name: &str| format!("players[{i}].{name}");
+    let q = matrix(&f("q"), &spec.q, spec.q.len())?;
+    let mut r = Vec::with_capacity(spec.r.len());
+    for (j, rj) in spec.r.iter().enumerate() {
+        r.push(matrix(&format!("players[{i}].r[{j}]"), rj, rj.len())?);
+    }
+    let reference = match &spec.reference {
+        ReferenceSpec::Constant(l) => Reference::Constant(faer::Col::from_fn(l.len(), |k| l[k])),
+        ReferenceSpec::PerStage(rows) => {
+            let l = matrix(&f("reference"), rows, p)?;
+            Reference::PerStage(l.transpose().to_owned())
+        }
+    };
+    Ok(Player {
+        name: spec
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("player {}", i + 1)),
+        inputs: spec.inputs,
+        q,
+        r,
+        discount: spec.discount,
+        reference,
+    })
+}
+
+fn trajectory(
+    s: usize,
+    spec: &DataSpec,
+    base: &Path,
+    m: usize,
+    p: usize,
+) -> Result<Trajectory, GameError> {
+    let field = |name: &str| format!("data[{s}].{name}");
+    let (u, y) = match (&spec.u, &spec.y, &spec.file) {
+        (Some(u), Some(y), None) => {
+            if spec.u_columns.is_some() || spec.y_columns.is_some() {
+                return Err(GameError::invalid(field("u_columns"), "column selections go with \"file\", not with \"u\"/\"y\""));
+            }
+            (matrix_source(&field("u"), u, base, m)?, matrix_source(&field("y"), y, base, p)?)
+        }
+        (None, None, Some(file)) => {
+            let (Some(uc), Some(yc)) = (&spec.u_columns, &spec.y_columns) else {
+                return Err(GameError::invalid(field("file"), "a data file needs both \"u_columns\" and \"y_columns\""));
+            };
+            source::read_columns(&base.join(file), file, uc, yc, m, p)?
+        }
+        _ => {
+            return Err(GameError::invalid(
+                format!("data[{s}]"),
+                "give either \"u\" and \"y\" (arrays or file names), or \"file\" with \"u_columns\" and \"y_columns\"",
+            ))
+        }
+    };
+    if u.nrows() != y.nrows() {
+        return Err(GameError::invalid(
+            format!("data[{s}]"),
+            format!(
+                "u has {} rows but y has {}; every time step needs both",
+                u.nrows(),
+                y.nrows()
+            ),
+        ));
+    }
+    Ok(Trajectory { u, y })
+}
+
+fn matrix_source(
+    field: &str,
+    spec: &MatrixSpec,
+    base: &Path,
+    ncols: usize,
+) -> Result<faer::Mat<f64>, GameError> {
+    match spec {
+        MatrixSpec::Inline(rows) => matrix(field, rows, ncols),
+        MatrixSpec::File(name) => source::read_matrix(&base.join(name), name, ncols),
+    }
+}
+
+fn system(spec: &SystemSpec) -> Result<System, GameError> {
+    let a = matrix("system.a", &spec.a, spec.a.len())?;
+    let n = a.nrows();
+    let b = matrix("system.b", &spec.b, width(&spec.b))?;
+    let c = matrix("system.c", &spec.c, n)?;
+    let d = matrix("system.d", &spec.d, b.ncols())?;
+    let x1 = spec
+        .x1
+        .as_ref()
+        .map(|x| faer::Col::from_fn(x.len(), |k| x[k]));
+    Ok(System { a, b, c, d, x1 })
+}

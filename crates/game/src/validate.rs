@@ -1,0 +1,239 @@
+//! The rules of the game definition (interface.md), each broken rule an error naming the field.
+
+use faer::{MatRef, Side};
+
+use crate::{Game, GameError, Reference};
+
+/// Relative tolerance of the symmetry test: |a_ij − a_ji| ≤ SYMMETRY_TOL · max(1, max|a|).
+pub const SYMMETRY_TOL: f64 = 1e-10;
+/// Q^i counts as positive semidefinite when λ_min ≥ −PSD_TOL · max(1, ‖Q‖_max).
+pub const PSD_TOL: f64 = 1e-10;
+
+pub(crate) fn validate(g: &Game) -> Result<(), GameError> {
+    fn inv(field: impl Into<String>, message: impl Into<String>) -> GameError {
+        GameError::invalid(field, message)
+    }
+    if g.t_ini < 1 {
+        return Err(inv("t_ini", "must be at least 1"));
+    }
+    if g.players.is_empty() {
+        return Err(inv("players", "at least one player is needed"));
+    }
+    let n_players = g.players.len();
+    let p = g.players[0].q.nrows();
+    if p == 0 {
+        return Err(inv(
+            "players[0].q",
+            "is empty; Q^i is p × p with p ≥ 1 outputs",
+        ));
+    }
+    let sizes: Vec<usize> = g.players.iter().map(|pl| pl.inputs).collect();
+    for (i, pl) in g.players.iter().enumerate() {
+        let f = |name: &str| format!("players[{i}].{name}");
+        if pl.inputs == 0 {
+            return Err(inv(f("inputs"), "must be at least 1"));
+        }
+        square(&f("q"), pl.q.as_ref(), p)?;
+        finite(&f("q"), pl.q.as_ref())?;
+        symmetric(&f("q"), pl.q.as_ref())?;
+        let lmin =
+            pl.q.self_adjoint_eigenvalues(Side::Lower)
+                .map_err(|_| inv(f("q"), "eigenvalues could not be computed"))?[0];
+        if lmin < -PSD_TOL * pl.q.norm_max().max(1.0) {
+            return Err(inv(
+                f("q"),
+                format!("is not positive semidefinite (smallest eigenvalue {lmin:.3e})"),
+            ));
+        }
+        if pl.r.len() != n_players {
+            return Err(inv(
+                f("r"),
+                format!(
+                    "has {} matrices, expected one per player ({n_players})",
+                    pl.r.len()
+                ),
+            ));
+        }
+        for (j, rij) in pl.r.iter().enumerate() {
+            let field = format!("players[{i}].r[{j}]");
+            square(&field, rij.as_ref(), sizes[j])?;
+            finite(&field, rij.as_ref())?;
+            symmetric(&field, rij.as_ref())?;
+        }
+        if pl.r[i].llt(Side::Lower).is_err() {
+            return Err(inv(
+                format!("players[{i}].r[{i}]"),
+                "R^ii must be positive definite",
+            ));
+        }
+        if !(pl.discount > 0.0 && pl.discount <= 1.0) {
+            return Err(inv(
+                f("discount"),
+                format!("is {}, must satisfy 0 < discount ≤ 1", pl.discount),
+            ));
+        }
+        match &pl.reference {
+            Reference::Constant(l) => {
+                if l.nrows() != p {
+                    return Err(inv(
+                        f("reference"),
+                        format!("has {} entries, expected p = {p}", l.nrows()),
+                    ));
+                }
+                if !l.iter().all(|x| x.is_finite()) {
+                    return Err(inv(f("reference"), "contains a non-finite number"));
+                }
+            }
+            Reference::PerStage(l) => {
+                if l.ncols() == 0 {
+                    return Err(inv(
+                        f("reference"),
+                        "a per-stage reference needs at least one stage",
+                    ));
+                }
+                if l.nrows() != p {
+                    return Err(inv(
+                        f("reference"),
+                        format!("stages have {} entries, expected p = {p}", l.nrows()),
+                    ));
+                }
+                finite(&f("reference"), l.as_ref())?;
+            }
+        }
+    }
+    let m: usize = sizes.iter().sum();
+    if g.data.is_empty() {
+        return Err(inv("data", "at least one offline trajectory is needed"));
+    }
+    for (s, w) in g.data.iter().enumerate() {
+        let f = |name: &str| format!("data[{s}].{name}");
+        if w.u.ncols() != m {
+            return Err(inv(
+                f("u"),
+                format!(
+                    "rows have {} entries, expected m = Σ inputs = {m}",
+                    w.u.ncols()
+                ),
+            ));
+        }
+        if w.y.ncols() != p {
+            return Err(inv(
+                f("y"),
+                format!(
+                    "rows have {} entries, expected p = {p} (the size of Q)",
+                    w.y.ncols()
+                ),
+            ));
+        }
+        if w.u.nrows() != w.y.nrows() {
+            return Err(inv(
+                format!("data[{s}]"),
+                format!("u has {} rows but y has {}", w.u.nrows(), w.y.nrows()),
+            ));
+        }
+        if w.u.nrows() == 0 {
+            return Err(inv(f("u"), "trajectory is empty"));
+        }
+        finite(&f("u"), w.u.as_ref())?;
+        finite(&f("y"), w.y.as_ref())?;
+    }
+    let ini = &g.initial;
+    if ini.u.nrows() != g.t_ini {
+        return Err(inv(
+            "initial.u",
+            format!("has {} rows, expected t_ini = {}", ini.u.nrows(), g.t_ini),
+        ));
+    }
+    if ini.y.nrows() != g.t_ini {
+        return Err(inv(
+            "initial.y",
+            format!("has {} rows, expected t_ini = {}", ini.y.nrows(), g.t_ini),
+        ));
+    }
+    if ini.u.ncols() != m {
+        return Err(inv(
+            "initial.u",
+            format!("rows have {} entries, expected m = {m}", ini.u.ncols()),
+        ));
+    }
+    if ini.y.ncols() != p {
+        return Err(inv(
+            "initial.y",
+            format!("rows have {} entries, expected p = {p}", ini.y.ncols()),
+        ));
+    }
+    finite("initial.u", ini.u.as_ref())?;
+    finite("initial.y", ini.y.as_ref())?;
+    if let Some(sys) = &g.system {
+        let n = sys.a.nrows();
+        square("system.a", sys.a.as_ref(), n)?;
+        dims("system.b", sys.b.as_ref(), n, m)?;
+        dims("system.c", sys.c.as_ref(), p, n)?;
+        dims("system.d", sys.d.as_ref(), p, m)?;
+        for (name, mat) in [("a", &sys.a), ("b", &sys.b), ("c", &sys.c), ("d", &sys.d)] {
+            finite(&format!("system.{name}"), mat.as_ref())?;
+        }
+        if let Some(x1) = &sys.x1 {
+            if x1.nrows() != n {
+                return Err(inv(
+                    "system.x1",
+                    format!(
+                        "has {} entries, expected n = {n} (the size of A)",
+                        x1.nrows()
+                    ),
+                ));
+            }
+            if !x1.iter().all(|x| x.is_finite()) {
+                return Err(inv("system.x1", "contains a non-finite number"));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn square(field: &str, a: MatRef<'_, f64>, n: usize) -> Result<(), GameError> {
+    dims(field, a, n, n)
+}
+
+fn dims(field: &str, a: MatRef<'_, f64>, rows: usize, cols: usize) -> Result<(), GameError> {
+    if a.nrows() != rows || a.ncols() != cols {
+        return Err(GameError::invalid(
+            field,
+            format!("is {}×{}, expected {rows}×{cols}", a.nrows(), a.ncols()),
+        ));
+    }
+    Ok(())
+}
+
+fn finite(field: &str, a: MatRef<'_, f64>) -> Result<(), GameError> {
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            if !a[(i, j)].is_finite() {
+                return Err(GameError::invalid(
+                    field,
+                    format!("entry [{i}][{j}] is not a finite number"),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+fn symmetric(field: &str, a: MatRef<'_, f64>) -> Result<(), GameError> {
+    let tol = SYMMETRY_TOL * a.norm_max().max(1.0);
+    for i in 0..a.nrows() {
+        for j in 0..i {
+            if (a[(i, j)] - a[(j, i)]).abs() > tol {
+                return Err(GameError::invalid(
+                    field,
+                    format!(
+                        "is not symmetric: entry [{i}][{j}] = {} but [{j}][{i}] = {}",
+                        a[(i, j)],
+                        a[(j, i)]
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
