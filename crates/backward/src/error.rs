@@ -1,0 +1,30 @@
+use thiserror::Error;
+
+/// Why Algorithm 1 could not finish.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum BackwardError {
+    /// H̃_t is singular or too ill-conditioned to trust (Theorem 3's invertibility condition).
+    #[error("H̃_t is singular or near-singular at stage t = {stage}: condition number κ₁ ≈ {condition:.3e} exceeds the limit {limit:.1e}")]
+    Singular {
+        stage: usize,
+        condition: f64,
+        limit: f64,
+    },
+    /// The horizon is longer than the solver (or the predictors) were sized for.
+    #[error("horizon {horizon} exceeds the {what} {available}")]
+    HorizonTooLong {
+        horizon: usize,
+        available: usize,
+        what: &'static str,
+    },
+    /// A per-stage reference has fewer stages than the horizon.
+    #[error("players[{player}].reference has {stages} stages but the horizon is {horizon}")]
+    ReferenceTooShort {
+        player: usize,
+        stages: usize,
+        horizon: usize,
+    },
+    /// The game, predictors and solver disagree in size.
+    #[error("dimension mismatch: {0}")]
+    Dimensions(String),
+}

@@ -1,0 +1,656 @@
+//! Algorithm 1: the backward recursion (1-1)–(1-5), allocation-free per solve.
+
+use ddgame_game::{mat_to_rows, Costs};
+use ddgame_hankel::Predictors;
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::lu::partial_pivoting as lu;
+use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::{self, BlockStructure};
+use faer::reborrow::*;
+use faer::{Accum, Col, ColRef, Mat, MatMut, MatRef, Par};
+use serde::{Deserialize, Serialize};
+
+use crate::equilibrium::{stage, Equilibrium, PlayerValue};
+use crate::BackwardError;
+
+/// The sizes a [`Solver`] is built for.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Dims {
+    /// m_i for each player.
+    pub inputs: Vec<usize>,
+    /// p, the number of outputs.
+    pub outputs: usize,
+    /// T_ini.
+    pub t_ini: usize,
+    /// The longest horizon the solver can take.
+    pub t_max: usize,
+}
+
+impl Dims {
+    /// m = Σ m_i.
+    pub fn m(&self) -> usize {
+        self.inputs.iter().sum()
+    }
+
+    /// d_{t−1} = T_ini(m + p) + (t − 1)m, the length of U_{t−1}.
+    pub fn d(&self, t: usize) -> usize {
+        self.t_ini * (self.m() + self.outputs) + (t - 1) * self.m()
+    }
+}
+
+/// Settings of Algorithm 1, each with a documented default.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolverSettings {
+    /// H̃_t counts as singular when its 1-norm condition number κ₁ = ‖H̃_t‖₁‖H̃_t^{-1}‖₁ exceeds
+    /// this (or is not finite). Default 1e12: at most 12 of the 16 digits are lost in K_t, L_t.
+    pub max_condition: f64,
+    /// Parallelism of the dense kernels inside one solve. Default sequential, which is right
+    /// when horizons run in parallel; a single large game may use `Par::rayon(0)`.
+    #[serde(skip, default = "seq")]
+    pub par: Par,
+}
+
+fn seq() -> Par {
+    Par::Seq
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            max_condition: 1e12,
+            par: Par::Seq,
+        }
+    }
+}
+
+/// What a solve saw, besides the equilibrium itself.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolveInfo {
+    pub horizon: usize,
+    /// max_t κ₁(H̃_t).
+    pub max_condition: f64,
+    /// The stage at which that maximum occurred.
+    pub worst_stage: usize,
+}
+
+/// Flop count of one solve of horizon `t` (multiply-adds counted as 2), the figure behind the
+/// benchmarks' GFLOP/s. Per stage with d = d_{t−1}: N players × [(p + 2m)d² for the lower
+/// triangle of P^i_t, 2p²d for Q^iĜ, 2m²d for Z^i] + 2mp·d_t for the rows G_{u}ᵀQG + 2pmd for Ĝ
+/// + 2m²(d + 1) for [K_t | L_t] + O(m³).
+pub fn solve_flops(dims: &Dims, horizon: usize) -> f64 {
+    let (m, p, n) = (
+        dims.m() as f64,
+        dims.outputs as f64,
+        dims.inputs.len() as f64,
+    );
+    (1..=horizon)
+        .map(|t| {
+            let d = dims.d(t) as f64;
+            n * ((p + 2.0 * m) * d * d + 2.0 * p * p * d + 2.0 * m * m * d)
+                + 2.0 * m * p * (d + m)
+                + 2.0 * p * m * d
+                + 2.0 * m * m * (d + 1.0)
+                + 4.0 * m * m * m
+        })
+        .sum()
+}
+
+/// Algorithm 1 with every buffer owned and sized once.
+///
+/// Stage t of a solve (d = d_{t−1}), exploiting the structure of design notes §2:
+/// 1. V = [G_{t,u^i}ᵀ Q^i]_i (m × p) and V G_t give the rows of G_tᵀ Q^i G_t that H̃_t, g̃_t need;
+///    H̃_t = V G_{t,u} + [δ_i (P^i_{t+1})_{u^i,u}]_i + diag(R^{ii}) (eq. 2-1-1).
+/// 2. H̃_t is factored once (LU) and inverted explicitly (it is m × m); κ₁(H̃_t) is checked
+///    before [K_t | L_t] = H̃_t^{-1} [g̃_t | g̃'_t] is trusted.
+/// 3. Ĝ = G_t 𝐊_t = G_{t,I} + G_{t,u} K_t, never multiplying by the identity block of 𝐊_t.
+/// 4. Per player, with M^i = R^i + δ_i P^i_22 (R^i = blockdiag_j R^{ij}) and
+///    Z^i = ½ M^i K_t + δ_i P^i_21:
+///    P^i_t = δ_i P^i_11 + Ĝᵀ Q^i Ĝ + K_tᵀ Z^i + Z^{iᵀ} K_t (eq. 1-3), only its lower triangle,
+///    in place over P^i_11 (one triangular product of inner size p + 2m);
+///    S^i_t = δ_i(S^i_1 + P^i_12 L_t) + Ĝᵀ Q^i e^i + K_tᵀ (M^i L_t + δ_i S^i_2) (eq. 1-4);
+///    w^i_t = ½ e^{iᵀ}Q^i e^i + ½ L_tᵀ M^i L_t + δ_i L_tᵀ S^i_2 + δ_i w^i_{t+1} (eq. 1-5),
+///    with e^i = G_{t,u} L_t − l^i_t.
+///
+/// Cost per stage: N(p + 2m)d² + O(N(p² + m²)d) flops ([`solve_flops`]), so O(N(p+m)T³m²)
+/// per solve. Memory: one d_max × d_max matrix per player (P is updated in place, so no second
+/// buffer is needed), the gains of every stage, and O((p + m)d_max) scratch. Nothing of size
+/// T² × d² is ever held.
+pub struct Solver {
+    dims: Dims,
+    offsets: Vec<usize>,
+    settings: SolverSettings,
+    /// Lower triangle of P^i (the leading d_t × d_t block is live).
+    p: Vec<Mat<f64>>,
+    s: Vec<Col<f64>>,
+    w: Vec<f64>,
+    /// K_t for t = 1..T_max (m × d_{t−1} each) and L_t as the columns of `l`.
+    k: Vec<Mat<f64>>,
+    l: Mat<f64>,
+    /// Stage scratch.
+    v: Mat<f64>,
+    vg: Mat<f64>,
+    h: Mat<f64>,
+    h_inv: Mat<f64>,
+    rhs: Mat<f64>,
+    /// [Ĝ; K; Z] and [QĜ; Z; K] ((p + 2m) × d_max): the factors of the P update.
+    lhs: Mat<f64>,
+    rhs_p: Mat<f64>,
+    m_i: Mat<f64>,
+    gul: Col<f64>,
+    e: Col<f64>,
+    qe: Col<f64>,
+    a: Col<f64>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+    mem: MemBuffer,
+    /// Horizon of the last successful solve (0: none).
+    solved: usize,
+    info: SolveInfo,
+}
+
+impl Solver {
+    /// Allocates every buffer for games of these sizes. Memory: N·d_max² + m·Σ_t d_{t−1} + O((p+m)d_max) f64.
+    pub fn new(dims: Dims, settings: SolverSettings) -> Solver {
+        let m = dims.m();
+        let p = dims.outputs;
+        let n = dims.inputs.len();
+        let d_max = dims.d(dims.t_max + 1);
+        let mut acc = 0;
+        let offsets = dims
+            .inputs
+            .iter()
+            .map(|&mi| {
+                let o = acc;
+                acc += mi;
+                o
+            })
+            .collect();
+        let mem = MemBuffer::new(StackReq::any_of(&[
+            lu::factor::lu_in_place_scratch::<usize, f64>(m, m, Par::Seq, Default::default()),
+            lu::inverse::inverse_scratch::<usize, f64>(m, Par::Seq),
+        ]));
+        Solver {
+            offsets,
+            settings,
+            p: (0..n).map(|_| Mat::zeros(d_max, d_max)).collect(),
+            s: (0..n).map(|_| Col::zeros(d_max)).collect(),
+            w: vec![0.0; n],
+            k: (1..=dims.t_max).map(|t| Mat::zeros(m, dims.d(t))).collect(),
+            l: Mat::zeros(m, dims.t_max),
+            v: Mat::zeros(m, p),
+            vg: Mat::zeros(m, d_max),
+            h: Mat::zeros(m, m),
+            h_inv: Mat::zeros(m, m),
+            rhs: Mat::zeros(m, d_max + 1),
+            lhs: Mat::zeros(p + 2 * m, d_max),
+            rhs_p: Mat::zeros(p + 2 * m, d_max),
+            m_i: Mat::zeros(m, m),
+            gul: Col::zeros(p),
+            e: Col::zeros(p),
+            qe: Col::zeros(p),
+            a: Col::zeros(m),
+            perm: vec![0; m],
+            perm_inv: vec![0; m],
+            mem,
+            solved: 0,
+            info: SolveInfo {
+                horizon: 0,
+                max_condition: 0.0,
+                worst_stage: 0,
+            },
+            dims,
+        }
+    }
+
+    /// The sizes this solver was built for.
+    pub fn dims(&self) -> &Dims {
+        &self.dims
+    }
+
+    /// Runs Algorithm 1 for `horizon` stages. Allocates nothing.
+    ///
+    /// Errors: a horizon beyond the solver's or the predictors' T_max, a per-stage reference
+    /// shorter than the horizon, mismatched sizes, or a singular H̃_t (naming t).
+    pub fn solve(
+        &mut self,
+        pred: &Predictors,
+        costs: Costs<'_>,
+        horizon: usize,
+    ) -> Result<SolveInfo, BackwardError> {
+        self.solved = 0;
+        self.check(pred, costs, horizon)?;
+        let mut info = SolveInfo {
+            horizon,
+            max_condition: 0.0,
+            worst_stage: horizon,
+        };
+        for t in (1..=horizon).rev() {
+            let kappa = self.stage(pred, costs, t, t == horizon)?;
+            if kappa > info.max_condition {
+                info.max_condition = kappa;
+                info.worst_stage = t;
+            }
+        }
+        self.solved = horizon;
+        self.info = info;
+        Ok(info)
+    }
+
+    fn check(
+        &self,
+        pred: &Predictors,
+        costs: Costs<'_>,
+        horizon: usize,
+    ) -> Result<(), BackwardError> {
+        let dims = &self.dims;
+        if horizon == 0 {
+            return Err(BackwardError::Dimensions(
+                "the horizon must be at least 1".into(),
+            ));
+        }
+        if horizon > dims.t_max {
+            return Err(BackwardError::HorizonTooLong {
+                horizon,
+                available: dims.t_max,
+                what: "solver's T_max",
+            });
+        }
+        if horizon > pred.t_max() {
+            return Err(BackwardError::HorizonTooLong {
+                horizon,
+                available: pred.t_max(),
+                what: "predictors' T_max",
+            });
+        }
+        let inputs: Vec<usize> = costs.players.iter().map(|p| p.inputs).collect();
+        if inputs != dims.inputs
+            || pred.m() != dims.m()
+            || pred.p() != dims.outputs
+            || pred.t_ini() != dims.t_ini
+        {
+            return Err(BackwardError::Dimensions(format!(
+                "solver built for inputs {:?}, p = {}, t_ini = {}; got inputs {:?}, p = {}, t_ini = {}",
+                dims.inputs,
+                dims.outputs,
+                dims.t_ini,
+                inputs,
+                pred.p(),
+                pred.t_ini()
+            )));
+        }
+        for (i, pl) in costs.players.iter().enumerate() {
+            if let Some(stages) = pl.reference.stages() {
+                if stages < horizon {
+                    return Err(BackwardError::ReferenceTooShort {
+                        player: i,
+                        stages,
+                        horizon,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One stage of the recursion; returns κ₁(H̃_t). `last` marks t = T (P, S, w at T+1 are 0).
+    fn stage(
+        &mut self,
+        pred: &Predictors,
+        costs: Costs<'_>,
+        t: usize,
+        last: bool,
+    ) -> Result<f64, BackwardError> {
+        let par = self.settings.par;
+        let m = self.dims.m();
+        let p = self.dims.outputs;
+        let d = self.dims.d(t);
+        let dt = d + m;
+        let g = pred.g(t);
+        let (g_i, g_u) = (g.get(.., ..d), g.get(.., d..));
+
+        // 1. V = [G_{u^i}ᵀ Q^i]_i, VG, H̃_t and the right-hand sides [g̃ | g̃'].
+        for (i, pl) in costs.players.iter().enumerate() {
+            let (o, mi) = (self.offsets[i], pl.inputs);
+            matmul(
+                self.v.get_mut(o..o + mi, ..),
+                Accum::Replace,
+                g_u.get(.., o..o + mi).transpose(),
+                &pl.q,
+                1.0,
+                par,
+            );
+        }
+        let mut vg = self.vg.get_mut(.., ..dt);
+        matmul(vg.rb_mut(), Accum::Replace, &self.v, g, 1.0, par);
+        for (i, pl) in costs.players.iter().enumerate() {
+            let (o, mi, delta) = (self.offsets[i], pl.inputs, pl.discount);
+            let pi = self.p[i].as_ref();
+            let l_t = pl.reference.at(t).expect("reference length checked");
+            for r in o..o + mi {
+                for c in 0..m {
+                    let p22 = if last { 0.0 } else { sym(pi, d + r, d + c) };
+                    self.h[(r, c)] = vg[(r, d + c)] + delta * p22;
+                }
+                for c in 0..d {
+                    let p21 = if last { 0.0 } else { pi[(d + r, c)] };
+                    self.rhs[(r, c)] = -vg[(r, c)] - delta * p21;
+                }
+                let s2 = if last { 0.0 } else { self.s[i][d + r] };
+                let vl: f64 = (0..p).map(|k| self.v[(r, k)] * l_t[k]).sum();
+                self.rhs[(r, d)] = vl - delta * s2;
+            }
+            let rii = &pl.r[i];
+            for r in 0..mi {
+                for c in 0..mi {
+                    self.h[(o + r, o + c)] += rii[(r, c)];
+                }
+            }
+        }
+
+        // 2. Factor H̃_t once, judge it, and solve for K_t and L_t together.
+        let kappa = self.invert_h();
+        if !(kappa.is_finite() && kappa <= self.settings.max_condition) {
+            return Err(BackwardError::Singular {
+                stage: t,
+                condition: kappa,
+                limit: self.settings.max_condition,
+            });
+        }
+        let k_t = &mut self.k[t - 1];
+        matmul(
+            k_t.as_mut(),
+            Accum::Replace,
+            &self.h_inv,
+            self.rhs.get(.., ..d),
+            1.0,
+            par,
+        );
+        matmul(
+            self.l.col_mut(t - 1).as_mat_mut(),
+            Accum::Replace,
+            &self.h_inv,
+            self.rhs.get(.., d..d + 1),
+            1.0,
+            par,
+        );
+        let k_t = self.k[t - 1].as_ref();
+        let l_t = self.l.col(t - 1);
+
+        // 3. Ĝ = G_I + G_u K into the first p rows of the left factor; K into both factors.
+        let (mut ghat, mut rest) = self.lhs.get_mut(.., ..d).split_at_row_mut(p);
+        ghat.copy_from(g_i);
+        matmul(ghat.rb_mut(), Accum::Add, g_u, k_t, 1.0, par);
+        rest.rb_mut().get_mut(..m, ..).copy_from(k_t);
+        self.rhs_p.get_mut(p + m..p + 2 * m, ..d).copy_from(k_t);
+        matmul(
+            self.gul.as_mat_mut(),
+            Accum::Replace,
+            g_u,
+            l_t.as_mat(),
+            1.0,
+            par,
+        );
+
+        // 4. Value updates per player.
+        for (i, pl) in costs.players.iter().enumerate() {
+            let delta = pl.discount;
+            let l_ref = pl.reference.at(t).expect("reference length checked");
+            // M^i = R^i + δ P^i_22 (full, symmetric).
+            for r in 0..m {
+                for c in 0..m {
+                    let p22 = if last {
+                        0.0
+                    } else {
+                        sym(self.p[i].as_ref(), d + r, d + c)
+                    };
+                    self.m_i[(r, c)] = delta * p22;
+                }
+            }
+            for (j, rij) in pl.r.iter().enumerate() {
+                let oj = self.offsets[j];
+                for r in 0..rij.nrows() {
+                    for c in 0..rij.ncols() {
+                        self.m_i[(oj + r, oj + c)] += rij[(r, c)];
+                    }
+                }
+            }
+            // e = G_u L − l, Qe, a = M L + δ S_2.
+            for k in 0..p {
+                self.e[k] = self.gul[k] - l_ref[k];
+            }
+            matmul(
+                self.qe.as_mat_mut(),
+                Accum::Replace,
+                &pl.q,
+                self.e.as_mat(),
+                1.0,
+                par,
+            );
+            matmul(
+                self.a.as_mat_mut(),
+                Accum::Replace,
+                &self.m_i,
+                l_t.as_mat(),
+                1.0,
+                par,
+            );
+            let half_lml = 0.5 * dot(l_t, self.a.as_ref());
+            let mut s2_l = 0.0;
+            if !last {
+                for r in 0..m {
+                    self.a[r] += delta * self.s[i][d + r];
+                    s2_l += l_t[r] * self.s[i][d + r];
+                }
+            }
+            // w^i_t (eq. 1-5).
+            let w_next = if last { 0.0 } else { self.w[i] };
+            self.w[i] =
+                0.5 * dot(self.e.as_ref(), self.qe.as_ref()) + half_lml + delta * (s2_l + w_next);
+
+            // S^i_t (eq. 1-4), in place over S^i_1: δ(S_1 + P_21ᵀ L) + Ĝᵀ Qe + Kᵀ a.
+            {
+                let ghat = self.lhs.get(..p, ..d);
+                let pi = self.p[i].as_ref();
+                let s = &mut self.s[i];
+                for c in 0..d {
+                    let mut acc = 0.0;
+                    for k in 0..p {
+                        acc += ghat[(k, c)] * self.qe[k];
+                    }
+                    for r in 0..m {
+                        acc += k_t[(r, c)] * self.a[r];
+                    }
+                    if !last {
+                        let mut p12l = 0.0;
+                        for r in 0..m {
+                            p12l += pi[(d + r, c)] * l_t[r];
+                        }
+                        acc += delta * (s[c] + p12l);
+                    }
+                    s[c] = acc;
+                }
+            }
+
+            // Z = ½ M K + δ P_21 into the last m rows of the left factor and the middle rows of
+            // the right one; QĜ into the first p rows of the right one.
+            {
+                let (top, mut z) = self.lhs.get_mut(.., ..d).split_at_row_mut(p + m);
+                matmul(z.rb_mut(), Accum::Replace, &self.m_i, k_t, 0.5, par);
+                if !last {
+                    let pi = self.p[i].as_ref();
+                    for c in 0..d {
+                        for r in 0..m {
+                            z[(r, c)] += delta * pi[(d + r, c)];
+                        }
+                    }
+                }
+                self.rhs_p.get_mut(p..p + m, ..d).copy_from(z.rb());
+                matmul(
+                    self.rhs_p.get_mut(..p, ..d),
+                    Accum::Replace,
+                    &pl.q,
+                    top.rb().get(..p, ..),
+                    1.0,
+                    par,
+                );
+            }
+
+            // P^i_t = δ P_11 + lower([Ĝ; K; Z]ᵀ [QĜ; Z; K]) (eq. 1-3), in place.
+            let mut p11 = self.p[i].get_mut(..d, ..d);
+            let accum = if last {
+                Accum::Replace
+            } else {
+                if delta != 1.0 {
+                    scale_lower(p11.rb_mut(), delta);
+                }
+                Accum::Add
+            };
+            triangular::matmul(
+                p11,
+                BlockStructure::TriangularLower,
+                accum,
+                self.lhs.get(.., ..d).transpose(),
+                BlockStructure::Rectangular,
+                self.rhs_p.get(.., ..d),
+                BlockStructure::Rectangular,
+                1.0,
+                par,
+            );
+        }
+        Ok(kappa)
+    }
+
+    /// H̃_t^{-1} into `h_inv` via LU; returns κ₁(H̃_t) (infinite or NaN when singular).
+    fn invert_h(&mut self) -> f64 {
+        let norm_h = norm_1(self.h.as_ref());
+        let mut lu_mat = self.rhs_p.get_mut(..self.h.nrows(), ..self.h.ncols());
+        lu_mat.copy_from(&self.h);
+        let stack = MemStack::new(&mut self.mem);
+        let (_, perm) = lu::factor::lu_in_place(
+            lu_mat.rb_mut(),
+            &mut self.perm,
+            &mut self.perm_inv,
+            Par::Seq,
+            stack,
+            Default::default(),
+        );
+        let stack = MemStack::new(&mut self.mem);
+        lu::inverse::inverse(
+            self.h_inv.as_mut(),
+            lu_mat.rb(),
+            lu_mat.rb(),
+            perm,
+            Par::Seq,
+            stack,
+        );
+        let kappa = norm_h * norm_1(self.h_inv.as_ref());
+        if kappa.is_nan() {
+            f64::INFINITY
+        } else {
+            kappa
+        }
+    }
+
+    /// Facts of the last solve.
+    pub fn info(&self) -> SolveInfo {
+        self.info
+    }
+
+    /// Horizon of the last successful solve, or 0.
+    pub fn horizon(&self) -> usize {
+        self.solved
+    }
+
+    /// K_t of the last solve (m × d_{t−1}).
+    pub fn k(&self, t: usize) -> MatRef<'_, f64> {
+        assert!(
+            t >= 1 && t <= self.solved,
+            "stage {t} outside the last solve (horizon {})",
+            self.solved
+        );
+        self.k[t - 1].as_ref()
+    }
+
+    /// L_t of the last solve (m entries).
+    pub fn l(&self, t: usize) -> ColRef<'_, f64> {
+        assert!(
+            t >= 1 && t <= self.solved,
+            "stage {t} outside the last solve (horizon {})",
+            self.solved
+        );
+        self.l.col(t - 1)
+    }
+
+    /// J^{i*} = ½ U_0ᵀ P^i_1 U_0 + (S^i_1)ᵀ U_0 + w^i_1 (Theorem 2) at the window `u0`.
+    pub fn cost(&self, player: usize, u0: ColRef<'_, f64>) -> f64 {
+        let d = self.dims.d(1);
+        let (p, s) = (self.p[player].as_ref(), &self.s[player]);
+        let mut quad = 0.0;
+        for c in 0..d {
+            quad += p[(c, c)] * u0[c] * u0[c];
+            for r in c + 1..d {
+                quad += 2.0 * p[(r, c)] * u0[r] * u0[c];
+            }
+        }
+        0.5 * quad + (0..d).map(|c| s[c] * u0[c]).sum::<f64>() + self.w[player]
+    }
+
+    /// P^i_1 (full, symmetric), S^i_1, w^i_1 of the last solve.
+    pub fn value(&self, player: usize) -> (Mat<f64>, Col<f64>, f64) {
+        let d = self.dims.d(1);
+        let p = self.p[player].as_ref();
+        let full = Mat::from_fn(d, d, |r, c| sym(p, r, c));
+        (full, self.s[player].get(..d).to_owned(), self.w[player])
+    }
+
+    /// The last solve as plain serde data, with costs at the window `u0`. Allocates.
+    pub fn equilibrium(&self, u0: ColRef<'_, f64>) -> Equilibrium {
+        let n = self.dims.inputs.len();
+        Equilibrium {
+            horizon: self.solved,
+            stages: (1..=self.solved)
+                .map(|t| stage(t, self.k(t), self.l(t)))
+                .collect(),
+            cost: (0..n).map(|i| self.cost(i, u0)).collect(),
+            value: (0..n)
+                .map(|i| {
+                    let (p, s, w) = self.value(i);
+                    PlayerValue {
+                        p: mat_to_rows(p.as_ref()),
+                        s: s.iter().copied().collect(),
+                        w,
+                    }
+                })
+                .collect(),
+            max_condition: self.info.max_condition,
+        }
+    }
+}
+
+/// Entry (r, c) of a symmetric matrix kept as its lower triangle.
+#[inline]
+fn sym(a: MatRef<'_, f64>, r: usize, c: usize) -> f64 {
+    if r >= c {
+        a[(r, c)]
+    } else {
+        a[(c, r)]
+    }
+}
+
+fn scale_lower(mut a: MatMut<'_, f64>, by: f64) {
+    for c in 0..a.ncols() {
+        for r in c..a.nrows() {
+            a[(r, c)] *= by;
+        }
+    }
+}
+
+fn norm_1(a: MatRef<'_, f64>) -> f64 {
+    (0..a.ncols())
+        .map(|c| a.col(c).iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+fn dot(a: ColRef<'_, f64>, b: ColRef<'_, f64>) -> f64 {
+    a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
+}

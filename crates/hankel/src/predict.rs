@@ -1,0 +1,391 @@
+//! Data-driven predictors G_t = Y_ft M_t^†, t = 1..T_max, from one factorization (notes §1).
+//!
+//! With X = col(U_p, Y_p, U_f, Y_f) the depth-L data matrix (L = T_ini + T_max), one thin QR of
+//! Xᵀ gives X = Z Qᵀ with Z lower trapezoidal and Q orthonormal, so M_t^† = Q Z_{M_t}^† and
+//! G_t = Z_{Y_ft} Z_{M_t}^†: everything after the QR works on the small triangle Z.
+//!
+//! The rows of col(U_p, Y_p) are rank deficient (rank T_ini·m + n < T_ini(m + p)); their block
+//! of Z is compressed once by an SVD to an orthonormal basis U of its range, the behavior
+//! B_{T_ini}, with the rank cut stated in [`PredictorInfo`]. The rows that follow are
+//! re-triangularized against that basis (an LQ of a small block), which leaves
+//!
+//! M_t = [[U Σ, 0], [C_t, L_t]],  L_t lower triangular (tm × tm),
+//!
+//! so that, with Y_ft = [Y_a, Y_b] in the same coordinates, X_t = Y_b L_t^{-1} and
+//! G_t = [(Y_a − X_t C_t) Σ^{-1} Uᵀ,  X_t]: a triangular solve per t, no further SVD.
+//! The first block vanishes on B_{T_ini}^⊥, which makes every K_t of Algorithm 1 the canonical
+//! representative of interface.md.
+
+use ddgame_game::Trajectory;
+use ddgame_pinv::{rank_of_singular_values, RankInfo, Tolerance};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::qr::no_pivoting::factor as qr;
+use faer::reborrow::*;
+use faer::{Col, ColRef, Mat, MatRef, Par};
+use serde::{Deserialize, Serialize};
+
+use crate::data::{columns, hankel_transposed, RowLayout};
+use crate::rank::RankOptions;
+use crate::HankelError;
+
+/// The rank decisions behind the predictors, for reports.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PredictorInfo {
+    /// L = T_ini + T_max, the depth of the factored data matrix.
+    pub depth: usize,
+    /// Its number of columns.
+    pub columns: usize,
+    /// Rank decision of col(U_p, Y_p): its rank is T_ini·m + n for rich data.
+    pub past_rank: RankInfo,
+    /// Smallest pivot of the future-input rows (their distance from all rows before them).
+    pub min_input_pivot: f64,
+    /// Threshold the pivots and the output residual are judged by (the tolerance applied to
+    /// ‖H_L‖_F, an upper bound of σ_1).
+    pub threshold: f64,
+    /// ‖part of Y_f outside the span of col(U_p, Y_p, U_f)‖_F / ‖H_L‖_F: zero for exact data.
+    pub output_residual: f64,
+    /// rank H_L as these pivots count it.
+    pub rank: usize,
+}
+
+/// Is the initial window on the behavior B_{T_ini} of the data?
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InitialCheck {
+    /// ‖z − Π z‖ / ‖z‖ for z = col(u_ini, y_ini), Π the orthogonal projector onto B_{T_ini}.
+    pub residual: f64,
+    pub tolerance: f64,
+    pub consistent: bool,
+}
+
+/// G_1 … G_{T_max} and the basis of B_{T_ini}; shared read-only by every horizon.
+#[derive(Clone, Debug)]
+pub struct Predictors {
+    t_ini: usize,
+    m: usize,
+    p: usize,
+    basis: Mat<f64>,
+    g: Vec<Mat<f64>>,
+    info: PredictorInfo,
+}
+
+impl Predictors {
+    /// Factors the depth-(T_ini + T_max) data matrix once and forms every G_t.
+    ///
+    /// Cost: one thin QR of the columns × (m+p)L matrix Xᵀ (2·columns·((m+p)L)² flops), then
+    /// O(((m+p)L)³) on the triangle and O(p m² T_max³) for the triangular solves. Allocates Xᵀ
+    /// (refused beyond `opts.max_elements`), the triangle, and the G_t themselves.
+    pub fn new(
+        data: &[Trajectory],
+        t_ini: usize,
+        t_max: usize,
+        opts: &RankOptions,
+    ) -> Result<Predictors, HankelError> {
+        if data.is_empty() {
+            return Err(HankelError::Argument("no offline data".into()));
+        }
+        if t_ini == 0 || t_max == 0 {
+            return Err(HankelError::Argument(format!(
+                "t_ini = {t_ini} and T_max = {t_max} must both be at least 1"
+            )));
+        }
+        let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
+        let depth = t_ini
+            .checked_add(t_max)
+            .ok_or_else(|| HankelError::Argument("horizon too large".into()))?;
+        let n_rows = (m + p)
+            .checked_mul(depth)
+            .ok_or_else(|| HankelError::Argument("horizon too large".into()))?;
+        let c = columns(data, depth);
+        let r0_rows = t_ini * (m + p);
+        // The future inputs alone need t_max·m independent columns beyond the past block.
+        let needed = t_ini * m + t_max * m;
+        if c < needed {
+            return Err(HankelError::NotEnoughData {
+                depth,
+                columns: c,
+                needed,
+            });
+        }
+        opts.admit(&format!("data matrix at L = {depth}"), n_rows, c)?;
+
+        let z = triangle(data, depth, t_ini, c, n_rows);
+        let k = z.ncols();
+        let z_norm = z.norm_l2();
+        let threshold = opts.tol.threshold(n_rows, c, z_norm);
+
+        // Compress the past block col(U_p, Y_p) to a basis of its range.
+        let kw = r0_rows.min(k);
+        let zw = z.get(..r0_rows, ..kw);
+        let svd = zw
+            .thin_svd()
+            .map_err(|_| ddgame_pinv::PinvError::NoConvergence)?;
+        let s: Vec<f64> = (0..kw).map(|j| svd.S()[j]).collect();
+        let past_rank = rank_of_singular_values(&s, r0_rows, c, opts.tol);
+        let r0 = past_rank.rank;
+        let basis = svd.U().get(.., ..r0).to_owned();
+        let sigma = &s[..r0];
+
+        // Future rows in the rotated coordinates: [C1 | C2 | rest]; re-triangularize [C2 | rest].
+        let fut = n_rows - r0_rows;
+        let rotated = z.get(r0_rows.., ..kw) * svd.V();
+        let c1 = rotated.get(.., ..r0).to_owned();
+        let width = k - r0;
+        let mut bt = Mat::<f64>::zeros(width, fut);
+        bt.get_mut(..kw - r0, ..)
+            .copy_from(rotated.get(.., r0..).transpose());
+        bt.get_mut(kw - r0.., ..)
+            .copy_from(z.get(r0_rows.., kw..).transpose());
+        let lower = lq_lower(bt);
+        let k2 = lower.ncols();
+        let tm_max = t_max * m;
+        if k2 < tm_max {
+            return Err(HankelError::NotEnoughData {
+                depth,
+                columns: c,
+                needed: r0 + tm_max,
+            });
+        }
+        let mut min_input_pivot = f64::INFINITY;
+        for j in 0..tm_max {
+            let piv = lower[(j, j)].abs();
+            min_input_pivot = min_input_pivot.min(piv);
+            if piv <= threshold {
+                return Err(HankelError::DependentInputs {
+                    stage: j / m + 1,
+                    pivot: piv,
+                    threshold,
+                });
+            }
+        }
+        let resid = lower.get(tm_max.., tm_max..);
+        let output_residual = if z_norm > 0.0 {
+            resid.norm_l2() / z_norm
+        } else {
+            0.0
+        };
+        let extra = (tm_max..k2)
+            .filter(|&j| lower[(j, j)].abs() > threshold)
+            .count();
+        let info = PredictorInfo {
+            depth,
+            columns: c,
+            past_rank,
+            min_input_pivot,
+            threshold,
+            output_residual,
+            rank: r0 + tm_max + extra,
+        };
+
+        // G_t = [(Y_a − X_t C_t) Σ^{-1} Uᵀ, X_t], X_t = Y_b L_t^{-1}.
+        let mut g = Vec::with_capacity(t_max);
+        for t in 1..=t_max {
+            let tm = t * m;
+            let rows = tm_max + (t - 1) * p..tm_max + t * p;
+            let l_t = lower.get(..tm, ..tm);
+            let mut xt = lower.get(rows.clone(), ..tm).transpose().to_owned();
+            faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+                l_t.transpose(),
+                xt.as_mut(),
+                Par::Seq,
+            );
+            let x = xt.transpose();
+            let mut a = c1.get(rows, ..) - x * c1.get(..tm, ..);
+            for (j, &sj) in sigma.iter().enumerate() {
+                let inv = 1.0 / sj;
+                a.col_mut(j).iter_mut().for_each(|v| *v *= inv);
+            }
+            let mut gt = Mat::<f64>::zeros(p, r0_rows + tm);
+            gt.get_mut(.., ..r0_rows).copy_from(&a * basis.transpose());
+            gt.get_mut(.., r0_rows..).copy_from(x);
+            g.push(gt);
+        }
+        Ok(Predictors {
+            t_ini,
+            m,
+            p,
+            basis,
+            g,
+            info,
+        })
+    }
+
+    /// The same G_t by a fresh SVD pseudo-inverse of M_t for each t (the paper's formula,
+    /// as a numpy transcription would compute it), from the same depth-L data matrix.
+    /// A reference for tests and for the benchmark of [`Predictors::new`]; O(T_max) SVDs.
+    pub fn per_stage_svd(
+        data: &[Trajectory],
+        t_ini: usize,
+        t_max: usize,
+        tol: Tolerance,
+    ) -> Result<Vec<Mat<f64>>, HankelError> {
+        let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
+        let depth = t_ini + t_max;
+        let xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
+        let r0 = t_ini * (m + p);
+        let mut out = Vec::with_capacity(t_max);
+        for t in 1..=t_max {
+            let mt = xt.get(.., ..r0 + t * m).transpose();
+            let (pinv, _) = ddgame_pinv::pinv(mt, tol)?;
+            let y_cols = r0 + t_max * m + (t - 1) * p;
+            let yft = xt.get(.., y_cols..y_cols + p).transpose();
+            out.push(yft * pinv);
+        }
+        Ok(out)
+    }
+
+    /// G_t (p × (T_ini(m+p) + t·m)), acting on col(u_ini, y_ini, u_1, …, u_t); `t` is 1-based.
+    pub fn g(&self, t: usize) -> MatRef<'_, f64> {
+        self.g[t - 1].as_ref()
+    }
+
+    /// T_max, the deepest stage available.
+    pub fn t_max(&self) -> usize {
+        self.g.len()
+    }
+
+    /// T_ini.
+    pub fn t_ini(&self) -> usize {
+        self.t_ini
+    }
+
+    /// m, the number of inputs.
+    pub fn m(&self) -> usize {
+        self.m
+    }
+
+    /// p, the number of outputs.
+    pub fn p(&self) -> usize {
+        self.p
+    }
+
+    /// d_0 = T_ini(m + p), the length of col(u_ini, y_ini).
+    pub fn window_len(&self) -> usize {
+        self.t_ini * (self.m + self.p)
+    }
+
+    /// Orthonormal basis (d_0 × (T_ini·m + n)) of B_{T_ini}, the range of col(U_p, Y_p).
+    pub fn behavior_basis(&self) -> MatRef<'_, f64> {
+        self.basis.as_ref()
+    }
+
+    /// The state dimension the past block shows: rank col(U_p, Y_p) − T_ini·m.
+    pub fn order(&self) -> usize {
+        self.basis.ncols().saturating_sub(self.t_ini * self.m)
+    }
+
+    /// The rank decisions behind these predictors.
+    pub fn info(&self) -> &PredictorInfo {
+        &self.info
+    }
+
+    /// Π z, the orthogonal projection of a window onto B_{T_ini}.
+    pub fn project(&self, z: ColRef<'_, f64>) -> Col<f64> {
+        let coef = self.basis.transpose() * z;
+        &self.basis * coef
+    }
+
+    /// Relative distance of the window z = col(u_ini, y_ini) from B_{T_ini}.
+    pub fn check_initial(&self, z: ColRef<'_, f64>, tolerance: f64) -> InitialCheck {
+        let norm = z.norm_l2();
+        let residual = if norm == 0.0 {
+            0.0
+        } else {
+            (z - self.project(z)).norm_l2() / norm
+        };
+        InitialCheck {
+            residual,
+            tolerance,
+            consistent: residual <= tolerance,
+        }
+    }
+}
+
+/// Z = Rᵀ from a thin QR of the depth-L data matrix Xᵀ (columns × rows): X = Z Qᵀ.
+fn triangle(data: &[Trajectory], depth: usize, t_ini: usize, c: usize, n_rows: usize) -> Mat<f64> {
+    let mut xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
+    let k = c.min(n_rows);
+    let r = qr_upper(xt.as_mut(), faer::get_global_parallelism());
+    debug_assert_eq!(r.nrows(), k);
+    drop(xt);
+    r.transpose().to_owned()
+}
+
+/// In-place Householder QR of `a`; returns the upper trapezoidal R (min(rows, cols) × cols).
+fn qr_upper(mut a: faer::MatMut<'_, f64>, par: Par) -> Mat<f64> {
+    let (rows, cols) = a.shape();
+    let k = rows.min(cols);
+    if k == 0 {
+        return Mat::zeros(0, cols);
+    }
+    let bs = qr::recommended_block_size::<f64>(rows, cols);
+    let mut hh = Mat::<f64>::zeros(bs, k);
+    let mut mem = MemBuffer::new(qr::qr_in_place_scratch::<f64>(
+        rows,
+        cols,
+        bs,
+        par,
+        Default::default(),
+    ));
+    qr::qr_in_place(
+        a.rb_mut(),
+        hh.as_mut(),
+        par,
+        MemStack::new(&mut mem),
+        Default::default(),
+    );
+    Mat::from_fn(k, cols, |i, j| if i <= j { a[(i, j)] } else { 0.0 })
+}
+
+/// L of an LQ factorization B = L Q₂ᵀ, given Bᵀ: the transpose of the R of Bᵀ.
+fn lq_lower(mut bt: Mat<f64>) -> Mat<f64> {
+    qr_upper(bt.as_mut(), Par::Seq).transpose().to_owned()
+}
+
+/// Predictors for horizons up to `t_max` after checking Assumption 1 at depth T_ini + t_max:
+/// T_ini ≥ lag, and rank H_L = mL + n as the factorization counts it. A horizon the data do not
+/// support is refused before the depth-L matrix is built when the column count already rules
+/// it out, and the error states T_limit.
+pub fn predictors_for_horizon(
+    data: &[Trajectory],
+    t_ini: usize,
+    t_max: usize,
+    opts: &RankOptions,
+) -> Result<(Predictors, crate::rank::OrderLag), HankelError> {
+    let ol = crate::rank::OrderLag::analyze(data, t_ini, opts)?;
+    if t_ini < ol.lag {
+        return Err(HankelError::TIniBelowLag { t_ini, lag: ol.lag });
+    }
+    if t_max == 0 {
+        return Err(HankelError::Argument(
+            "the horizon must be at least 1".into(),
+        ));
+    }
+    let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
+    let beyond = |opts: &RankOptions| -> HankelError {
+        match crate::rank::RankReport::analyze(data, t_ini, opts) {
+            Ok(r) => HankelError::HorizonBeyondLimit {
+                horizon: t_max,
+                t_limit: r.t_limit,
+            },
+            Err(e) => e,
+        }
+    };
+    let depth = t_ini.saturating_add(t_max);
+    let needed = (m as u128) * depth as u128 + ol.order as u128;
+    if (columns(data, depth.min(usize::MAX - 1)) as u128) < needed {
+        return Err(beyond(opts));
+    }
+    let _ = p;
+    let pred = match Predictors::new(data, t_ini, t_max, opts) {
+        Ok(pr) => pr,
+        Err(HankelError::NotEnoughData { .. }) | Err(HankelError::DependentInputs { .. }) => {
+            return Err(beyond(opts))
+        }
+        Err(e) => return Err(e),
+    };
+    let expected = m * depth + ol.order;
+    if pred.info().rank != expected || pred.order() != ol.order {
+        return Err(beyond(opts));
+    }
+    Ok((pred, ol))
+}

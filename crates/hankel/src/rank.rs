@@ -1,0 +1,348 @@
+//! Order, lag and T_limit from the rank of H_L for increasing L (Assumption 1, design notes §5).
+//!
+//! For rich data from a controllable system, rank H_L = mL + rank O_L: rank H_L − mL rises to the
+//! order n, reaches it at the lag, and stays there until the data run out of columns. By
+//! Lemma 2 (Corollary 19 of the cited work) the depths with rank H_L = mL + n form an interval,
+//! so T_limit comes from a bisection rather than one SVD per depth.
+
+use ddgame_game::Trajectory;
+use ddgame_pinv::{rank_of_singular_values, RankInfo, Tolerance};
+use serde::{Deserialize, Serialize};
+
+use crate::data::{columns, hankel_transposed, RowLayout};
+use crate::HankelError;
+
+/// How ranks are judged and how much memory a probe may take.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RankOptions {
+    /// Rank tolerance (default: σ > max(rows, cols)·ε·σ_1).
+    pub tol: Tolerance,
+    /// Largest data matrix (rows × columns, in f64 elements) a probe may build. Default 2^28 (2 GiB).
+    pub max_elements: usize,
+    /// Deepest L the T_limit search may probe (default: as deep as the data allow).
+    pub max_depth: Option<usize>,
+}
+
+impl Default for RankOptions {
+    fn default() -> Self {
+        RankOptions {
+            tol: Tolerance::Default,
+            max_elements: 1 << 28,
+            max_depth: None,
+        }
+    }
+}
+
+impl RankOptions {
+    /// Refuses a data matrix larger than the budget before it is allocated.
+    pub(crate) fn admit(&self, what: &str, rows: usize, cols: usize) -> Result<(), HankelError> {
+        let asked = rows as u128 * cols as u128;
+        if asked > self.max_elements as u128 {
+            return Err(HankelError::Budget {
+                what: what.into(),
+                asked,
+                allowed: self.max_elements as u128,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The rank of H_L at one depth, with the singular values that decided it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DepthRank {
+    /// L, the number of block rows.
+    pub depth: usize,
+    pub rows: usize,
+    pub columns: usize,
+    pub rank: usize,
+    /// mL + n, once n is known.
+    pub expected: Option<usize>,
+    pub info: RankInfo,
+    /// All singular values of H_L, non-increasing.
+    pub singular_values: Vec<f64>,
+}
+
+/// What the offline data say about the system (Assumption 1).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RankReport {
+    /// n: rank H_L − mL once it has settled.
+    pub order: usize,
+    /// The smallest L with rank H_L − mL = n.
+    pub lag: usize,
+    /// The largest T with rank H_{T_ini+T} = m(T_ini + T) + n; 0 when no horizon is supported.
+    pub t_limit: usize,
+    /// True when the search stopped at the depth or memory cap, so T_limit is a lower bound.
+    pub t_limit_capped: bool,
+    /// Why the next depth fails, in words with its numbers.
+    pub limit_reason: String,
+    /// Every depth probed, in the order probed.
+    pub probes: Vec<DepthRank>,
+    /// Things worth a look: fragile rank gaps, badly scaled data, T_ini below the lag.
+    pub warnings: Vec<String>,
+}
+
+/// A rank gap σ_r/σ_{r+1} below this makes a rank decision fragile, and is warned about.
+pub const FRAGILE_GAP: f64 = 1e3;
+
+fn probe(
+    data: &[Trajectory],
+    depth: usize,
+    t_ini: usize,
+    opts: &RankOptions,
+) -> Result<DepthRank, HankelError> {
+    let m = data[0].u.ncols();
+    let p = data[0].y.ncols();
+    let rows = (m + p) * depth;
+    let cols = columns(data, depth);
+    opts.admit(&format!("rank probe at L = {depth}"), rows, cols)?;
+    let xt = hankel_transposed(
+        data,
+        depth,
+        RowLayout::PastFuture {
+            t_ini: t_ini.min(depth),
+        },
+    );
+    let singular_values = if cols == 0 {
+        Vec::new()
+    } else {
+        xt.singular_values()
+            .map_err(|_| ddgame_pinv::PinvError::NoConvergence)?
+    };
+    let info = rank_of_singular_values(&singular_values, rows, cols, opts.tol);
+    Ok(DepthRank {
+        depth,
+        rows,
+        columns: cols,
+        rank: info.rank,
+        expected: None,
+        info,
+        singular_values,
+    })
+}
+
+/// Order and lag from rank H_L, L = 1, 2, … until rank H_L − mL stops growing.
+pub(crate) fn order_and_lag(
+    data: &[Trajectory],
+    t_ini: usize,
+    opts: &RankOptions,
+    probes: &mut Vec<DepthRank>,
+) -> Result<(usize, usize), HankelError> {
+    let m = data[0].u.ncols();
+    let mut prev = 0usize; // rank O_0 = 0
+    for depth in 1.. {
+        let pr = probe(data, depth, t_ini, opts)?;
+        let (rank, cols, rows) = (pr.rank, pr.columns, pr.rows);
+        let detail = format!("rank {rank} at L = {depth} with {cols} columns");
+        probes.push(pr);
+        if rank < m * depth + prev {
+            if cols < m * depth + prev {
+                return Err(HankelError::NotEnoughData {
+                    depth,
+                    columns: cols,
+                    needed: m * depth + prev,
+                });
+            }
+            return Err(HankelError::NotExciting {
+                depth,
+                rank,
+                expected: m * depth + prev,
+            });
+        }
+        let o = rank - m * depth;
+        if o == prev {
+            return Ok((prev, depth - 1));
+        }
+        if rank == cols && cols < rows {
+            return Err(HankelError::OrderUndetermined {
+                depth,
+                detail: format!("{detail}: the data ran out before the rank settled"),
+            });
+        }
+        prev = o;
+    }
+    unreachable!("the loop returns once the data run out of columns")
+}
+
+impl RankReport {
+    /// Full report: order, lag, and T_limit with the probes that decided them.
+    ///
+    /// Cost: one SVD of H_L per probed depth: lag + 1 small ones, then O(log L) for T_limit.
+    pub fn analyze(
+        data: &[Trajectory],
+        t_ini: usize,
+        opts: &RankOptions,
+    ) -> Result<RankReport, HankelError> {
+        if data.is_empty() {
+            return Err(HankelError::Argument("no offline data".into()));
+        }
+        let m = data[0].u.ncols();
+        let mut probes = Vec::new();
+        let (n, lag) = order_and_lag(data, t_ini, opts, &mut probes)?;
+        for pr in probes.iter_mut() {
+            pr.expected = Some(m * pr.depth + n.min(pr.depth * data[0].y.ncols()));
+        }
+        let expected = |depth: usize| m * depth + n;
+        // Deepest depth whose column count could carry rank mL + n, then the memory/depth caps.
+        let max_len = data.iter().map(Trajectory::len).max().unwrap_or(0);
+        let mut l_cols = 0;
+        for depth in 1..=max_len {
+            if columns(data, depth) >= expected(depth) {
+                l_cols = depth;
+            } else {
+                break;
+            }
+        }
+        let mut l_hi = l_cols;
+        if let Some(cap) = opts.max_depth {
+            l_hi = l_hi.min(cap);
+        }
+        while l_hi > 0
+            && ((m + data[0].y.ncols()) * l_hi) as u128 * columns(data, l_hi) as u128
+                > opts.max_elements as u128
+        {
+            l_hi -= 1;
+        }
+        let capped = l_hi < l_cols;
+        let ok = |pr: &DepthRank| pr.rank == expected(pr.depth);
+        let mut warnings = Vec::new();
+        let record = |probes: &mut Vec<DepthRank>, depth: usize| -> Result<bool, HankelError> {
+            if let Some(pr) = probes.iter().find(|pr| pr.depth == depth) {
+                return Ok(ok(pr));
+            }
+            let mut pr = probe(data, depth, t_ini, opts)?;
+            pr.expected = Some(expected(depth));
+            let good = ok(&pr);
+            probes.push(pr);
+            Ok(good)
+        };
+        let l_m = if l_hi <= lag {
+            lag.min(l_hi)
+        } else if record(&mut probes, l_hi)? {
+            l_hi
+        } else {
+            let (mut lo, mut hi) = (lag, l_hi);
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if record(&mut probes, mid)? {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            lo
+        };
+        let next = l_m + 1;
+        let limit_reason = if capped {
+            format!("search capped at L = {l_hi} (memory or depth limit); the data may support deeper matrices")
+        } else {
+            let cols = columns(data, next);
+            if cols < expected(next) {
+                format!(
+                    "at L = {next}: {cols} columns < mL + n = {}: {} more columns needed",
+                    expected(next),
+                    expected(next) - cols
+                )
+            } else {
+                let rank = probes.iter().find(|pr| pr.depth == next).map(|pr| pr.rank);
+                match rank {
+                    Some(r) => format!(
+                        "at L = {next}: rank {r} < mL + n = {}: the inputs are not exciting enough",
+                        expected(next)
+                    ),
+                    None => format!(
+                        "at L = {next}: rank falls short of mL + n = {}",
+                        expected(next)
+                    ),
+                }
+            }
+        };
+        let t_limit = l_m.saturating_sub(t_ini);
+        if t_ini < lag {
+            warnings.push(format!(
+                "t_ini = {t_ini} is less than the lag {lag}: the initial window does not determine the state (Assumption 1)"
+            ));
+        }
+        if t_limit == 0 {
+            warnings.push(format!(
+                "the data support no horizon with t_ini = {t_ini}: {limit_reason}"
+            ));
+        }
+        for pr in &probes {
+            if let Some(g) = pr.info.gap_ratio {
+                if g < FRAGILE_GAP && pr.info.sigma_first_dropped.is_some() {
+                    warnings.push(format!(
+                        "fragile rank gap at L = {}: σ_r/σ_(r+1) = {:.3e} (σ_r = {:.3e}, σ_(r+1) = {:.3e}, threshold {:.3e}); noisy data may need a looser tolerance",
+                        pr.depth,
+                        g,
+                        pr.info.sigma_last_kept.unwrap_or(0.0),
+                        pr.info.sigma_first_dropped.unwrap_or(0.0),
+                        pr.info.threshold
+                    ));
+                }
+            }
+        }
+        if let Some(w) = scale_warning(data) {
+            warnings.push(w);
+        }
+        probes.sort_by_key(|pr| pr.depth);
+        Ok(RankReport {
+            order: n,
+            lag,
+            t_limit,
+            t_limit_capped: capped,
+            limit_reason,
+            probes,
+            warnings,
+        })
+    }
+}
+
+/// A relative rank threshold is skewed when inputs and outputs differ in size by orders.
+pub(crate) fn scale_warning(data: &[Trajectory]) -> Option<String> {
+    let rms = |f: &dyn Fn(&Trajectory) -> faer::MatRef<'_, f64>| {
+        let (mut s, mut k) = (0.0, 0usize);
+        for w in data {
+            let a = f(w);
+            s += a.squared_norm_l2();
+            k += a.nrows() * a.ncols();
+        }
+        (s / k.max(1) as f64).sqrt()
+    };
+    let (ru, ry) = (rms(&|w| w.u.as_ref()), rms(&|w| w.y.as_ref()));
+    if ru == 0.0 || ry == 0.0 {
+        return Some(format!(
+            "inputs (rms {ru:.3e}) or outputs (rms {ry:.3e}) are identically zero"
+        ));
+    }
+    let ratio = (ru / ry).max(ry / ru);
+    (ratio > 1e4).then(|| {
+        format!(
+            "inputs (rms {ru:.3e}) and outputs (rms {ry:.3e}) differ in scale by {ratio:.1e}: a relative rank threshold is skewed; consider rescaling the data"
+        )
+    })
+}
+
+/// Order and lag only: the cheap part of [`RankReport::analyze`] (lag + 1 small SVDs).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OrderLag {
+    pub order: usize,
+    pub lag: usize,
+    pub probes: Vec<DepthRank>,
+}
+
+impl OrderLag {
+    /// rank H_L for L = 1, 2, … until rank H_L − mL settles.
+    pub fn analyze(
+        data: &[Trajectory],
+        t_ini: usize,
+        opts: &RankOptions,
+    ) -> Result<OrderLag, HankelError> {
+        if data.is_empty() {
+            return Err(HankelError::Argument("no offline data".into()));
+        }
+        let mut probes = Vec::new();
+        let (order, lag) = order_and_lag(data, t_ini, opts, &mut probes)?;
+        Ok(OrderLag { order, lag, probes })
+    }
+}

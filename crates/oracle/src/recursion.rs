@@ -1,0 +1,668 @@
+//! The coupled Riccati recursion of the known-dynamics game (design notes §3).
+
+use ddgame_game::{mat_to_rows, Costs, Rows, System};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::lu::partial_pivoting as lu;
+use faer::linalg::matmul::matmul;
+use faer::reborrow::*;
+use faer::{Accum, Col, ColRef, Mat, MatRef, Par};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Why the known-dynamics game has no (computable) equilibrium.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum OracleError {
+    /// H̄_t is singular or too ill-conditioned (condition number κ₁ above the limit).
+    #[error("H̄ is singular or near-singular {at}: condition number κ₁ ≈ {condition:.3e} exceeds {limit:.1e}")]
+    Singular {
+        at: String,
+        condition: f64,
+        limit: f64,
+    },
+    /// The infinite-horizon iteration did not settle.
+    #[error("the finite-horizon gains did not settle within {iterations} iterations (last change {change:.3e} > tolerance {tol:.1e})")]
+    NotConverged {
+        iterations: usize,
+        change: f64,
+        tol: f64,
+    },
+    /// The recursion produced non-finite values (the game has no finite value).
+    #[error("the recursion diverged at iteration {0}: non-finite values")]
+    Diverged(usize),
+    /// The infinite-horizon game needs constant references.
+    #[error("players[{0}].reference varies with the stage; the infinite-horizon game needs a constant reference")]
+    VaryingReference(usize),
+    /// A per-stage reference shorter than the horizon.
+    #[error("players[{player}].reference has {stages} stages but the horizon is {horizon}")]
+    ReferenceTooShort {
+        player: usize,
+        stages: usize,
+        horizon: usize,
+    },
+    /// Sizes that do not fit together, or a missing x1.
+    #[error("{0}")]
+    Dimensions(String),
+}
+
+/// Borrowed (A, B, C, D): the true system, or the window dynamics of `horizon`.
+#[derive(Clone, Copy, Debug)]
+pub struct Dynamics<'a> {
+    pub a: MatRef<'a, f64>,
+    pub b: MatRef<'a, f64>,
+    pub c: MatRef<'a, f64>,
+    pub d: MatRef<'a, f64>,
+}
+
+impl<'a> From<&'a System> for Dynamics<'a> {
+    fn from(s: &'a System) -> Self {
+        Dynamics {
+            a: s.a.as_ref(),
+            b: s.b.as_ref(),
+            c: s.c.as_ref(),
+            d: s.d.as_ref(),
+        }
+    }
+}
+
+/// The coupled recursion with its buffers: one [`Recursion::step`] goes from stage t + 1 to t.
+///
+/// Cost per step: N·(2n²(m + n) + 2(p + m + n)n² + O(p(m+n)²)) flops; allocates nothing.
+pub struct Recursion {
+    n: usize,
+    m: usize,
+    p: usize,
+    offsets: Vec<usize>,
+    max_condition: f64,
+    /// P̄^i, s̄^i, w̄^i of the stage after the one being computed.
+    pub(crate) pbar: Vec<Mat<f64>>,
+    pub(crate) sbar: Vec<Col<f64>>,
+    pub(crate) wbar: Vec<f64>,
+    /// K̄, L̄ of the last step.
+    k: Mat<f64>,
+    l: Col<f64>,
+    // Scratch.
+    ba: Mat<f64>,
+    dc: Mat<f64>,
+    qdc: Mat<f64>,
+    pba: Mat<f64>,
+    rows: Mat<f64>,
+    gbar: Col<f64>,
+    h: Mat<f64>,
+    h_inv: Mat<f64>,
+    cl: Mat<f64>,
+    ccl: Mat<f64>,
+    f: Col<f64>,
+    e: Col<f64>,
+    qe: Col<f64>,
+    lu: Mat<f64>,
+    left: Mat<f64>,
+    right: Mat<f64>,
+    tmp_n: Col<f64>,
+    tmp_m: Col<f64>,
+    new_p: Mat<f64>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+    mem: MemBuffer,
+    steps: usize,
+}
+
+impl Recursion {
+    /// Buffers for n states, the players' input sizes and p outputs; P̄ = 0, s̄ = 0, w̄ = 0.
+    pub fn new(n: usize, inputs: &[usize], p: usize, max_condition: f64) -> Recursion {
+        let m: usize = inputs.iter().sum();
+        let np = inputs.len();
+        let mut acc = 0;
+        let offsets = inputs
+            .iter()
+            .map(|&mi| {
+                let o = acc;
+                acc += mi;
+                o
+            })
+            .collect();
+        let mem = MemBuffer::new(StackReq::any_of(&[
+            lu::factor::lu_in_place_scratch::<usize, f64>(m, m, Par::Seq, Default::default()),
+            lu::inverse::inverse_scratch::<usize, f64>(m, Par::Seq),
+        ]));
+        Recursion {
+            n,
+            m,
+            p,
+            offsets,
+            max_condition,
+            pbar: (0..np).map(|_| Mat::zeros(n, n)).collect(),
+            sbar: (0..np).map(|_| Col::zeros(n)).collect(),
+            wbar: vec![0.0; np],
+            k: Mat::zeros(m, n),
+            l: Col::zeros(m),
+            ba: Mat::zeros(n, m + n),
+            dc: Mat::zeros(p, m + n),
+            qdc: Mat::zeros(p, m + n),
+            pba: Mat::zeros(n, m + n),
+            rows: Mat::zeros(m, m + n),
+            gbar: Col::zeros(m),
+            h: Mat::zeros(m, m),
+            h_inv: Mat::zeros(m, m),
+            cl: Mat::zeros(n, n),
+            ccl: Mat::zeros(p, n),
+            f: Col::zeros(n),
+            e: Col::zeros(p),
+            qe: Col::zeros(p),
+            lu: Mat::zeros(m, m),
+            left: Mat::zeros(p + m + n, n),
+            right: Mat::zeros(p + m + n, n),
+            tmp_n: Col::zeros(n),
+            tmp_m: Col::zeros(m),
+            new_p: Mat::zeros(n, n),
+            perm: vec![0; m],
+            perm_inv: vec![0; m],
+            mem,
+            steps: 0,
+        }
+    }
+
+    /// Back to P̄ = s̄ = w̄ = 0 (the stage after the last one).
+    pub fn reset(&mut self) {
+        for i in 0..self.pbar.len() {
+            self.pbar[i].fill(0.0);
+            self.sbar[i].fill(0.0);
+            self.wbar[i] = 0.0;
+        }
+        self.steps = 0;
+    }
+
+    /// One backward step with references `l^i = refs(i)`; returns κ₁(H̄).
+    pub fn step<'r>(
+        &mut self,
+        sys: Dynamics<'_>,
+        costs: Costs<'_>,
+        refs: impl Fn(usize) -> ColRef<'r, f64>,
+    ) -> Result<f64, OracleError> {
+        let (n, m, p) = (self.n, self.m, self.p);
+        let par = Par::Seq;
+        self.ba.get_mut(.., ..m).copy_from(sys.b);
+        self.ba.get_mut(.., m..).copy_from(sys.a);
+        self.dc.get_mut(.., ..m).copy_from(sys.d);
+        self.dc.get_mut(.., m..).copy_from(sys.c);
+        // Stacked first-order conditions: rows_i = D_iᵀ Q^i [D C] + δ_i B_iᵀ P̄^i [B A].
+        for (i, pl) in costs.players.iter().enumerate() {
+            let (o, mi, delta) = (self.offsets[i], pl.inputs, pl.discount);
+            let l = refs(i);
+            matmul(self.qdc.as_mut(), Accum::Replace, &pl.q, &self.dc, 1.0, par);
+            matmul(
+                self.pba.as_mut(),
+                Accum::Replace,
+                &self.pbar[i],
+                &self.ba,
+                1.0,
+                par,
+            );
+            let mut rows = self.rows.get_mut(o..o + mi, ..);
+            matmul(
+                rows.rb_mut(),
+                Accum::Replace,
+                sys.d.get(.., o..o + mi).transpose(),
+                &self.qdc,
+                1.0,
+                par,
+            );
+            matmul(
+                rows.rb_mut(),
+                Accum::Add,
+                sys.b.get(.., o..o + mi).transpose(),
+                &self.pba,
+                delta,
+                par,
+            );
+            // ḡ_i = D_iᵀ Q^i l − δ_i B_iᵀ s̄^i.
+            for r in 0..mi {
+                let mut acc = 0.0;
+                for k in 0..p {
+                    acc += self.qdc[(k, o + r)] * l[k];
+                }
+                for k in 0..n {
+                    acc -= delta * sys.b[(k, o + r)] * self.sbar[i][k];
+                }
+                self.gbar[o + r] = acc;
+            }
+        }
+        self.h.copy_from(self.rows.get(.., ..m));
+        for (i, pl) in costs.players.iter().enumerate() {
+            let o = self.offsets[i];
+            let rii = &pl.r[i];
+            for r in 0..pl.inputs {
+                for c in 0..pl.inputs {
+                    self.h[(o + r, o + c)] += rii[(r, c)];
+                }
+            }
+        }
+        let kappa = self.invert_h();
+        if !(kappa.is_finite() && kappa <= self.max_condition) {
+            return Err(OracleError::Singular {
+                at: format!("{} steps before the end", self.steps + 1),
+                condition: kappa,
+                limit: self.max_condition,
+            });
+        }
+        // K̄ = −H̄^{-1} Ḡ, L̄ = H̄^{-1} ḡ.
+        matmul(
+            self.k.as_mut(),
+            Accum::Replace,
+            &self.h_inv,
+            self.rows.get(.., m..),
+            -1.0,
+            par,
+        );
+        matmul(
+            self.l.as_mat_mut(),
+            Accum::Replace,
+            &self.h_inv,
+            self.gbar.as_mat(),
+            1.0,
+            par,
+        );
+        // A_cl = A + B K̄, C_cl = C + D K̄, f = B L̄.
+        self.cl.copy_from(sys.a);
+        matmul(self.cl.as_mut(), Accum::Add, sys.b, &self.k, 1.0, par);
+        self.ccl.copy_from(sys.c);
+        matmul(self.ccl.as_mut(), Accum::Add, sys.d, &self.k, 1.0, par);
+        matmul(
+            self.f.as_mat_mut(),
+            Accum::Replace,
+            sys.b,
+            self.l.as_mat(),
+            1.0,
+            par,
+        );
+        for (i, pl) in costs.players.iter().enumerate() {
+            let delta = pl.discount;
+            let lref = refs(i);
+            matmul(
+                self.e.as_mat_mut(),
+                Accum::Replace,
+                sys.d,
+                self.l.as_mat(),
+                1.0,
+                par,
+            );
+            for k in 0..p {
+                self.e[k] -= lref[k];
+            }
+            // R^i K̄ and R^i L̄ (R^i block diagonal).
+            let (mut rk, mut rest) = self.right.get_mut(p..p + m + n, ..).split_at_row_mut(m);
+            self.tmp_m.fill(0.0);
+            for (j, rij) in pl.r.iter().enumerate() {
+                let oj = self.offsets[j];
+                let mj = rij.nrows();
+                matmul(
+                    rk.rb_mut().get_mut(oj..oj + mj, ..),
+                    Accum::Replace,
+                    rij,
+                    self.k.get(oj..oj + mj, ..),
+                    1.0,
+                    par,
+                );
+                matmul(
+                    self.tmp_m.get_mut(oj..oj + mj).as_mat_mut(),
+                    Accum::Replace,
+                    rij,
+                    self.l.get(oj..oj + mj).as_mat(),
+                    1.0,
+                    par,
+                );
+            }
+            matmul(
+                rest.rb_mut(),
+                Accum::Replace,
+                &self.pbar[i],
+                &self.cl,
+                delta,
+                par,
+            );
+            matmul(
+                self.right.get_mut(..p, ..),
+                Accum::Replace,
+                &pl.q,
+                &self.ccl,
+                1.0,
+                par,
+            );
+            self.left.get_mut(..p, ..).copy_from(&self.ccl);
+            self.left.get_mut(p..p + m, ..).copy_from(&self.k);
+            self.left.get_mut(p + m.., ..).copy_from(&self.cl);
+            // w̄ before P̄ and s̄ change: ½eᵀQe + ½L̄ᵀR L̄ + δ(½fᵀP̄f + s̄ᵀf + w̄).
+            matmul(
+                self.tmp_n.as_mat_mut(),
+                Accum::Replace,
+                &self.pbar[i],
+                self.f.as_mat(),
+                1.0,
+                par,
+            );
+            let eqe = quad(pl.q.as_ref(), self.e.as_ref());
+            let lrl = dot(self.l.as_ref(), self.tmp_m.as_ref());
+            let fpf = dot(self.f.as_ref(), self.tmp_n.as_ref());
+            let sf = dot(self.sbar[i].as_ref(), self.f.as_ref());
+            self.wbar[i] = 0.5 * eqe + 0.5 * lrl + delta * (0.5 * fpf + sf + self.wbar[i]);
+            // s̄ ← C_clᵀ Q e + K̄ᵀ R L̄ + δ A_clᵀ (P̄ f + s̄).
+            for k in 0..n {
+                self.tmp_n[k] = delta * (self.tmp_n[k] + self.sbar[i][k]);
+            }
+            let mut s_new = self.sbar[i].as_mut();
+            matmul(
+                s_new.rb_mut().as_mat_mut(),
+                Accum::Replace,
+                self.cl.transpose(),
+                self.tmp_n.as_mat(),
+                1.0,
+                par,
+            );
+            matmul(
+                self.qe.as_mat_mut(),
+                Accum::Replace,
+                &pl.q,
+                self.e.as_mat(),
+                1.0,
+                par,
+            );
+            for k in 0..n {
+                let mut acc = 0.0;
+                for r in 0..p {
+                    acc += self.ccl[(r, k)] * self.qe[r];
+                }
+                for r in 0..m {
+                    acc += self.k[(r, k)] * self.tmp_m[r];
+                }
+                s_new[k] += acc;
+            }
+            // P̄ ← [C_cl; K̄; A_cl]ᵀ [Q C_cl; R K̄; δ P̄ A_cl], symmetrized.
+            matmul(
+                self.new_p.as_mut(),
+                Accum::Replace,
+                self.left.transpose(),
+                &self.right,
+                1.0,
+                par,
+            );
+            let pb = &mut self.pbar[i];
+            for c in 0..n {
+                for r in 0..n {
+                    pb[(r, c)] = 0.5 * (self.new_p[(r, c)] + self.new_p[(c, r)]);
+                }
+            }
+        }
+        self.steps += 1;
+        if !self.pbar.iter().all(|p| p.norm_max().is_finite())
+            || !self.wbar.iter().all(|w| w.is_finite())
+        {
+            return Err(OracleError::Diverged(self.steps));
+        }
+        Ok(kappa)
+    }
+
+    fn invert_h(&mut self) -> f64 {
+        let norm_h = norm_1(self.h.as_ref());
+        let fac = &mut self.lu;
+        fac.copy_from(&self.h);
+        let stack = MemStack::new(&mut self.mem);
+        let (_, perm) = lu::factor::lu_in_place(
+            fac.as_mut(),
+            &mut self.perm,
+            &mut self.perm_inv,
+            Par::Seq,
+            stack,
+            Default::default(),
+        );
+        let stack = MemStack::new(&mut self.mem);
+        lu::inverse::inverse(
+            self.h_inv.as_mut(),
+            fac.as_ref(),
+            fac.as_ref(),
+            perm,
+            Par::Seq,
+            stack,
+        );
+        let kappa = norm_h * norm_1(self.h_inv.as_ref());
+        if kappa.is_nan() {
+            f64::INFINITY
+        } else {
+            kappa
+        }
+    }
+
+    /// K̄ of the last step (m × n).
+    pub fn k(&self) -> MatRef<'_, f64> {
+        self.k.as_ref()
+    }
+
+    /// L̄ of the last step.
+    pub fn l(&self) -> ColRef<'_, f64> {
+        self.l.as_ref()
+    }
+
+    /// Number of steps taken since the last reset.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// V^i(x) = ½ xᵀ P̄^i x + s̄^{iᵀ} x + w̄^i of the stage just computed.
+    pub fn value_at(&self, player: usize, x: ColRef<'_, f64>) -> f64 {
+        0.5 * quad(self.pbar[player].as_ref(), x)
+            + dot(self.sbar[player].as_ref(), x)
+            + self.wbar[player]
+    }
+
+    /// P̄^i, s̄^i, w̄^i of the stage just computed.
+    pub fn value(&self, player: usize) -> (MatRef<'_, f64>, ColRef<'_, f64>, f64) {
+        (
+            self.pbar[player].as_ref(),
+            self.sbar[player].as_ref(),
+            self.wbar[player],
+        )
+    }
+}
+
+/// One stage of the known-dynamics equilibrium: u_t = K̄_t x_t + L̄_t.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KnownStage {
+    pub stage: usize,
+    /// K̄_t, m × n.
+    pub k: Rows,
+    pub l: Vec<f64>,
+}
+
+/// The finite-horizon known-dynamics equilibrium.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KnownFinite {
+    pub horizon: usize,
+    pub stages: Vec<KnownStage>,
+    /// J^i(x_1) per player, when x_1 is known.
+    pub cost: Option<Vec<f64>>,
+}
+
+/// The infinite-horizon equilibrium associated with the limiting matrices.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct KnownInfinite {
+    /// K̄ (m × n).
+    pub k: Rows,
+    pub l: Vec<f64>,
+    /// J^i(x_1), when x_1 is known.
+    pub cost: Option<Vec<f64>>,
+    /// Steps of the finite-horizon recursion until it settled.
+    pub iterations: usize,
+    /// Last relative change of (K̄, L̄, P̄, s̄, w̄).
+    pub change: f64,
+}
+
+/// Settings of [`infinite_horizon`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InfiniteOptions {
+    /// Stop when the relative change of K̄, L̄, P̄, s̄ and w̄ in one step is below this. Default 1e-12.
+    pub tol: f64,
+    /// Give up after this many steps. Default 100 000.
+    pub max_iter: usize,
+    /// Condition-number limit for H̄ (as in Algorithm 1). Default 1e12.
+    pub max_condition: f64,
+}
+
+impl Default for InfiniteOptions {
+    fn default() -> Self {
+        InfiniteOptions {
+            tol: 1e-12,
+            max_iter: 100_000,
+            max_condition: 1e12,
+        }
+    }
+}
+
+fn check(sys: Dynamics<'_>, costs: Costs<'_>) -> Result<(usize, usize), OracleError> {
+    let (n, m, p) = (sys.a.nrows(), costs.m(), sys.c.nrows());
+    let ok = sys.a.ncols() == n
+        && sys.b.shape() == (n, m)
+        && sys.c.ncols() == n
+        && sys.d.shape() == (p, m)
+        && costs.players.iter().all(|pl| pl.q.nrows() == p);
+    if !ok {
+        return Err(OracleError::Dimensions(format!(
+            "system (A {:?}, B {:?}, C {:?}, D {:?}) does not fit m = {m}, p = {}",
+            sys.a.shape(),
+            sys.b.shape(),
+            sys.c.shape(),
+            sys.d.shape(),
+            costs.players[0].q.nrows()
+        )));
+    }
+    Ok((n, p))
+}
+
+/// The T-stage known-dynamics equilibrium; costs at `x1` when given.
+pub fn finite_horizon(
+    sys: Dynamics<'_>,
+    costs: Costs<'_>,
+    horizon: usize,
+    x1: Option<ColRef<'_, f64>>,
+    max_condition: f64,
+) -> Result<KnownFinite, OracleError> {
+    let (n, p) = check(sys, costs)?;
+    for (i, pl) in costs.players.iter().enumerate() {
+        if let Some(stages) = pl.reference.stages() {
+            if stages < horizon {
+                return Err(OracleError::ReferenceTooShort {
+                    player: i,
+                    stages,
+                    horizon,
+                });
+            }
+        }
+    }
+    let inputs: Vec<usize> = costs.players.iter().map(|pl| pl.inputs).collect();
+    let mut rec = Recursion::new(n, &inputs, p, max_condition);
+    let mut stages = Vec::with_capacity(horizon);
+    for t in (1..=horizon).rev() {
+        rec.step(sys, costs, |i| {
+            costs.players[i].reference.at(t).expect("checked")
+        })
+        .map_err(|e| match e {
+            OracleError::Singular {
+                condition, limit, ..
+            } => OracleError::Singular {
+                at: format!("at stage t = {t}"),
+                condition,
+                limit,
+            },
+            e => e,
+        })?;
+        stages.push(KnownStage {
+            stage: t,
+            k: mat_to_rows(rec.k()),
+            l: rec.l().iter().copied().collect(),
+        });
+    }
+    stages.reverse();
+    let cost = x1.map(|x| (0..inputs.len()).map(|i| rec.value_at(i, x)).collect());
+    Ok(KnownFinite {
+        horizon,
+        stages,
+        cost,
+    })
+}
+
+/// The infinite-horizon equilibrium associated with the limiting matrices: the finite-horizon
+/// recursion iterated until K̄, L̄, P̄, s̄, w̄ settle; costs at `x1` when given.
+pub fn infinite_horizon(
+    sys: Dynamics<'_>,
+    costs: Costs<'_>,
+    x1: Option<ColRef<'_, f64>>,
+    opts: InfiniteOptions,
+) -> Result<KnownInfinite, OracleError> {
+    let (n, p) = check(sys, costs)?;
+    if let Some(i) = costs
+        .players
+        .iter()
+        .position(|pl| pl.reference.constant().is_none())
+    {
+        return Err(OracleError::VaryingReference(i));
+    }
+    let inputs: Vec<usize> = costs.players.iter().map(|pl| pl.inputs).collect();
+    let mut rec = Recursion::new(n, &inputs, p, opts.max_condition);
+    let refs = |i: usize| costs.players[i].reference.constant().expect("checked");
+    rec.step(sys, costs, refs)?;
+    let mut change = f64::INFINITY;
+    for it in 2..=opts.max_iter {
+        let (k0, l0) = (rec.k().to_owned(), rec.l().to_owned());
+        let p0: Vec<Mat<f64>> = rec.pbar.clone();
+        let s0: Vec<Col<f64>> = rec.sbar.clone();
+        let w0 = rec.wbar.clone();
+        rec.step(sys, costs, refs)?;
+        change = rel(&k0, rec.k()).max(rel_col(&l0, rec.l()));
+        for i in 0..inputs.len() {
+            change = change
+                .max(rel(&p0[i], rec.pbar[i].as_ref()))
+                .max(rel_col(&s0[i], rec.sbar[i].as_ref()))
+                .max((w0[i] - rec.wbar[i]).abs() / rec.wbar[i].abs().max(1.0));
+        }
+        if change <= opts.tol {
+            let cost = x1.map(|x| (0..inputs.len()).map(|i| rec.value_at(i, x)).collect());
+            return Ok(KnownInfinite {
+                k: mat_to_rows(rec.k()),
+                l: rec.l().iter().copied().collect(),
+                cost,
+                iterations: it,
+                change,
+            });
+        }
+    }
+    Err(OracleError::NotConverged {
+        iterations: opts.max_iter,
+        change,
+        tol: opts.tol,
+    })
+}
+
+fn rel(a: &Mat<f64>, b: MatRef<'_, f64>) -> f64 {
+    (a - b).norm_max() / b.norm_max().max(1.0)
+}
+
+fn rel_col(a: &Col<f64>, b: ColRef<'_, f64>) -> f64 {
+    (a - b).norm_max() / b.norm_max().max(1.0)
+}
+
+fn quad(a: MatRef<'_, f64>, x: ColRef<'_, f64>) -> f64 {
+    let mut s = 0.0;
+    for c in 0..a.ncols() {
+        for r in 0..a.nrows() {
+            s += x[r] * a[(r, c)] * x[c];
+        }
+    }
+    s
+}
+
+fn dot(a: ColRef<'_, f64>, b: ColRef<'_, f64>) -> f64 {
+    a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
+}
+
+fn norm_1(a: MatRef<'_, f64>) -> f64 {
+    (0..a.ncols())
+        .map(|c| a.col(c).iter().map(|x| x.abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
