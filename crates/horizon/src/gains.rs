@@ -1,0 +1,175 @@
+//! K_1(T), L_1(T) for T = 1..T_max, by Algorithm 1 per horizon or by the window recursion.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use ddgame_backward::{Dims, Solver, SolverSettings};
+use ddgame_game::Costs;
+use ddgame_hankel::Predictors;
+use ddgame_oracle::{Dynamics, Recursion};
+use faer::{Col, Mat};
+
+use crate::window::WindowDynamics;
+use crate::HorizonError;
+
+/// First-stage gains of the T-stage games, T = 1..T_max (index T − 1).
+#[derive(Clone, Debug)]
+pub struct FirstStageGains {
+    /// K_1(T), m × T_ini(m + p).
+    pub k: Vec<Mat<f64>>,
+    /// L_1(T), m entries.
+    pub l: Vec<Col<f64>>,
+    /// max_t κ₁(H̃_t) per horizon (the window recursion reports its own H̄).
+    pub condition: Vec<f64>,
+}
+
+fn constant_references(costs: Costs<'_>) -> Result<(), HorizonError> {
+    match costs
+        .players
+        .iter()
+        .position(|p| p.reference.constant().is_none())
+    {
+        Some(i) => Err(HorizonError::VaryingReference(i)),
+        None => Ok(()),
+    }
+}
+
+/// Algorithm 1 for every T = 1..`t_max`, horizons in parallel on the current rayon pool.
+///
+/// One solver per worker, sized once for `t_max`; workers take horizons from a shared counter,
+/// longest first (horizon T costs ~T³, so this greedy order balances the workers). Faer runs
+/// sequentially inside each solve so that the two levels of parallelism do not compete.
+/// `progress` is called once per finished horizon.
+pub fn backward_gains(
+    pred: &Predictors,
+    costs: Costs<'_>,
+    t_max: usize,
+    settings: SolverSettings,
+    progress: Option<&(dyn Fn() + Sync)>,
+) -> Result<FirstStageGains, HorizonError> {
+    constant_references(costs)?;
+    if t_max == 0 || t_max > pred.t_max() {
+        return Err(HorizonError::Argument(format!(
+            "t-max {t_max}: must be between 1 and the predictors' T_max {}",
+            pred.t_max()
+        )));
+    }
+    let dims = Dims {
+        inputs: costs.players.iter().map(|p| p.inputs).collect(),
+        outputs: pred.p(),
+        t_ini: pred.t_ini(),
+        t_max,
+    };
+    let workers = rayon::current_num_threads().min(t_max).max(1);
+    let settings = SolverSettings {
+        par: faer::Par::Seq,
+        ..settings
+    };
+    let next = AtomicUsize::new(0);
+    type Slot = Mutex<Option<Result<(Mat<f64>, Col<f64>, f64), HorizonError>>>;
+    let slots: Vec<Slot> = (0..t_max).map(|_| Mutex::new(None)).collect();
+    rayon::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|_| {
+                let mut solver = Solver::new(dims.clone(), settings);
+                loop {
+                    let idx = next.fetch_add(1, Ordering::Relaxed);
+                    if idx >= t_max {
+                        break;
+                    }
+                    let horizon = t_max - idx;
+                    let r = solver
+                        .solve(pred, costs, horizon)
+                        .map(|info| {
+                            (
+                                solver.k(1).to_owned(),
+                                solver.l(1).to_owned(),
+                                info.max_condition,
+                            )
+                        })
+                        .map_err(|source| HorizonError::Backward { horizon, source });
+                    let failed = r.is_err();
+                    *slots[horizon - 1].lock().expect("slot lock") = Some(r);
+                    if let Some(f) = progress {
+                        f();
+                    }
+                    if failed {
+                        // Stop early: the first error is reported, the rest of the work is moot.
+                        next.store(t_max, Ordering::Relaxed);
+                        break;
+                    }
+                }
+            });
+        }
+    });
+    let results: Vec<_> = slots
+        .into_iter()
+        .map(|s| s.into_inner().expect("slot lock"))
+        .collect();
+    // Report the shortest failing horizon (others may have stopped without being computed).
+    if let Some(Some(Err(e))) = results.iter().find(|r| matches!(r, Some(Err(_)))) {
+        return Err(e.clone());
+    }
+    let mut out = FirstStageGains {
+        k: Vec::with_capacity(t_max),
+        l: Vec::with_capacity(t_max),
+        condition: Vec::with_capacity(t_max),
+    };
+    for (idx, r) in results.into_iter().enumerate() {
+        let Some(Ok((k, l, c))) = r else {
+            return Err(HorizonError::Argument(format!(
+                "horizon {} was not computed",
+                idx + 1
+            )));
+        };
+        out.k.push(k);
+        out.l.push(l);
+        out.condition.push(c);
+    }
+    Ok(out)
+}
+
+/// All first-stage gains in one backward pass of the window recursion (design notes §4).
+///
+/// Step T of the coupled recursion on (F, E, G_z, G_u) from P̄ = 0 is the first stage of the
+/// T-stage game; its gain, projected onto B_{T_ini}, is K_1(T), and L̄ is L_1(T).
+/// Cost: T_max steps of O(N(d_0³ + d_0²(m + p))) with d_0 = T_ini(m + p); allocation-free
+/// steps (the outputs and the recursion's buffers are allocated once).
+pub fn window_gains(
+    pred: &Predictors,
+    costs: Costs<'_>,
+    t_max: usize,
+    max_condition: f64,
+) -> Result<FirstStageGains, HorizonError> {
+    constant_references(costs)?;
+    if t_max == 0 {
+        return Err(HorizonError::Argument("t-max must be at least 1".into()));
+    }
+    let w = WindowDynamics::new(pred);
+    let inputs: Vec<usize> = costs.players.iter().map(|p| p.inputs).collect();
+    let mut rec = Recursion::new(w.len(), &inputs, pred.p(), max_condition);
+    let sys = Dynamics {
+        a: w.f.as_ref(),
+        b: w.e.as_ref(),
+        c: w.g_z.as_ref(),
+        d: w.g_u.as_ref(),
+    };
+    let mut out = FirstStageGains {
+        k: Vec::with_capacity(t_max),
+        l: Vec::with_capacity(t_max),
+        condition: Vec::with_capacity(t_max),
+    };
+    let refs = |i: usize| {
+        costs.players[i]
+            .reference
+            .constant()
+            .expect("checked constant")
+    };
+    for _ in 0..t_max {
+        let kappa = rec.step(sys, costs, refs)?;
+        out.k.push(w.canonical(rec.k()));
+        out.l.push(rec.l().to_owned());
+        out.condition.push(kappa);
+    }
+    Ok(out)
+}

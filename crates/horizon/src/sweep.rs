@@ -1,0 +1,186 @@
+//! Algorithm 2: the sweep over horizons, its convergence test and the closed-loop costs.
+
+use ddgame_backward::SolverSettings;
+use ddgame_game::{mat_to_rows, Costs, Rows};
+use ddgame_hankel::Predictors;
+use faer::{ColRef, Mat};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::closed_loop::closed_loop;
+use crate::gains::{backward_gains, window_gains, FirstStageGains};
+use crate::window::WindowDynamics;
+use crate::HorizonError;
+
+/// How the first-stage gains of every horizon are computed (both give the same numbers).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// One pass of the window recursion for all horizons (design notes §4).
+    #[default]
+    Window,
+    /// Algorithm 1 per horizon, in parallel (the paper's procedure).
+    Backward,
+}
+
+/// Settings of a sweep, each with a documented default.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepOptions {
+    pub method: Method,
+    /// Largest horizon swept (≤ T_limit).
+    pub t_max: usize,
+    /// ε of Algorithm 2's convergence test. Default 0.01.
+    pub tol: f64,
+    /// M, the closed-loop steps per horizon. Default 1000.
+    pub steps: usize,
+    /// Condition-number limit for H̃_t (and H̄ of the window recursion). Default 1e12.
+    pub max_condition: f64,
+}
+
+impl SweepOptions {
+    /// Defaults for a sweep up to `t_max`.
+    pub fn new(t_max: usize) -> SweepOptions {
+        SweepOptions {
+            method: Method::Window,
+            t_max,
+            tol: 0.01,
+            steps: 1000,
+            max_condition: 1e12,
+        }
+    }
+}
+
+/// One horizon of the sweep (interface.md names first).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct HorizonResult {
+    pub horizon: usize,
+    /// K_1(T) (m × T_ini(m + p)), all players stacked.
+    pub k1: Rows,
+    /// L_1(T).
+    pub l1: Vec<f64>,
+    /// J̃^i(T) per player (`null` when not finite).
+    pub closed_loop_cost: Vec<Option<f64>>,
+    pub spectral_radius: f64,
+    pub divergent: bool,
+    /// max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ (`null` at the last horizon).
+    pub change: Option<f64>,
+}
+
+/// A whole sweep.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sweep {
+    pub horizons: Vec<HorizonResult>,
+    /// The first T with max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ ≤ ε, or `null`.
+    pub selected_horizon: Option<usize>,
+    pub method: Method,
+    pub tol: f64,
+    pub steps: usize,
+    /// A sentence on the outcome: where it converged, or that it did not.
+    pub message: String,
+}
+
+/// Runs Algorithm 2 for T = 1..`opts.t_max` from the initial window `z0`.
+///
+/// The gains come from `opts.method`; the closed-loop costs of the horizons run in parallel.
+/// `progress` is called once per horizon solved by the backward method.
+pub fn sweep(
+    pred: &Predictors,
+    costs: Costs<'_>,
+    z0: ColRef<'_, f64>,
+    opts: &SweepOptions,
+    progress: Option<&(dyn Fn() + Sync)>,
+) -> Result<Sweep, HorizonError> {
+    if !(opts.tol.is_finite() && opts.tol > 0.0) {
+        return Err(HorizonError::Argument(format!(
+            "tol {}: must be a finite number > 0",
+            opts.tol
+        )));
+    }
+    if opts.t_max == 0 || opts.t_max > pred.t_max() {
+        return Err(HorizonError::Argument(format!(
+            "t-max {}: must be between 1 and {}",
+            opts.t_max,
+            pred.t_max()
+        )));
+    }
+    let gains = match opts.method {
+        Method::Window => window_gains(pred, costs, opts.t_max, opts.max_condition)?,
+        Method::Backward => backward_gains(
+            pred,
+            costs,
+            opts.t_max,
+            SolverSettings {
+                max_condition: opts.max_condition,
+                ..Default::default()
+            },
+            progress,
+        )?,
+    };
+    let w = WindowDynamics::new(pred);
+    let changes = changes(&gains, costs);
+    let loops: Vec<_> = (0..opts.t_max)
+        .into_par_iter()
+        .map(|idx| {
+            closed_loop(
+                &w,
+                costs,
+                gains.k[idx].as_ref(),
+                gains.l[idx].as_ref(),
+                z0,
+                opts.steps,
+                false,
+            )
+            .0
+        })
+        .collect();
+    let horizons: Vec<HorizonResult> = loops
+        .into_iter()
+        .enumerate()
+        .map(|(idx, cl)| HorizonResult {
+            horizon: idx + 1,
+            k1: mat_to_rows(gains.k[idx].as_ref()),
+            l1: gains.l[idx].iter().copied().collect(),
+            closed_loop_cost: cl.cost,
+            spectral_radius: cl.spectral_radius,
+            divergent: cl.divergent,
+            change: changes.get(idx).copied(),
+        })
+        .collect();
+    let selected = changes.iter().position(|&c| c <= opts.tol).map(|i| i + 1);
+    let message = match selected {
+        Some(t) => format!("converged at T = {t}: max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ = {:.3e} ≤ ε = {}", changes[t - 1], opts.tol),
+        None => format!(
+            "not converged: the sweep reached T_max = {} with max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ still above ε = {} (last {:.3e})",
+            opts.t_max,
+            opts.tol,
+            changes.last().copied().unwrap_or(f64::NAN)
+        ),
+    };
+    Ok(Sweep {
+        horizons,
+        selected_horizon: selected,
+        method: opts.method,
+        tol: opts.tol,
+        steps: opts.steps,
+        message,
+    })
+}
+
+/// max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ for T = 1..T_max − 1 (spectral norm of each player's rows).
+fn changes(g: &FirstStageGains, costs: Costs<'_>) -> Vec<f64> {
+    let offsets = costs.input_offsets();
+    (0..g.k.len().saturating_sub(1))
+        .map(|idx| {
+            let diff: Mat<f64> = &g.k[idx] - &g.k[idx + 1];
+            costs
+                .players
+                .iter()
+                .enumerate()
+                .map(|(i, pl)| {
+                    let rows = diff.get(offsets[i]..offsets[i] + pl.inputs, ..);
+                    rows.singular_values().map(|s| s[0]).unwrap_or(f64::NAN)
+                })
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
