@@ -10,6 +10,10 @@ pub enum BackwardError {
         condition: f64,
         limit: f64,
     },
+    /// A player's stage problem is not strictly convex in their own input: (H̃_t)_{u^i,u^i} is not
+    /// positive definite, so the stationary point of (1-1) is not a best response.
+    #[error("players[{player}]'s problem at stage t = {stage} is not convex in their own input ((H̃_t)_(u^i,u^i) is not positive definite): the stationary point is no equilibrium")]
+    NotConvex { stage: usize, player: usize },
     /// The horizon is longer than the solver (or the predictors) were sized for.
     #[error("horizon {horizon} exceeds the {what} {available}")]
     HorizonTooLong {

@@ -3,6 +3,7 @@
 use ddgame_game::{mat_to_rows, Costs};
 use ddgame_hankel::Predictors;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor as cholesky;
 use faer::linalg::lu::partial_pivoting as lu;
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
@@ -100,6 +101,8 @@ pub fn solve_flops(dims: &Dims, horizon: usize) -> f64 {
 /// Stage t of a solve (d = d_{t−1}), exploiting the structure of design notes §2:
 /// 1. V = [G_{t,u^i}ᵀ Q^i]_i (m × p) and V G_t give the rows of G_tᵀ Q^i G_t that H̃_t, g̃_t need;
 ///    H̃_t = V G_{t,u} + [δ_i (P^i_{t+1})_{u^i,u}]_i + diag(R^{ii}) (eq. 2-1-1).
+///    Each player's block (H̃_t)_{u^i,u^i} must be positive definite (checked by Cholesky), or the
+///    stationary point is not a best response and the stage is reported as not convex.
 /// 2. H̃_t is factored once (LU) and inverted explicitly (it is m × m); κ₁(H̃_t) is checked
 ///    before [K_t | L_t] = H̃_t^{-1} [g̃_t | g̃'_t] is trusted.
 /// 3. Ĝ = G_t 𝐊_t = G_{t,I} + G_{t,u} K_t, never multiplying by the identity block of 𝐊_t.
@@ -131,6 +134,7 @@ pub struct Solver {
     vg: Mat<f64>,
     h: Mat<f64>,
     h_inv: Mat<f64>,
+    own: Mat<f64>,
     rhs: Mat<f64>,
     /// [Ĝ; K; Z] and [QĜ; Z; K] ((p + 2m) × d_max): the factors of the P update.
     lhs: Mat<f64>,
@@ -168,6 +172,7 @@ impl Solver {
         let mem = MemBuffer::new(StackReq::any_of(&[
             lu::factor::lu_in_place_scratch::<usize, f64>(m, m, Par::Seq, Default::default()),
             lu::inverse::inverse_scratch::<usize, f64>(m, Par::Seq),
+            cholesky::cholesky_in_place_scratch::<f64>(m, Par::Seq, Default::default()),
         ]));
         Solver {
             offsets,
@@ -181,6 +186,7 @@ impl Solver {
             vg: Mat::zeros(m, d_max),
             h: Mat::zeros(m, m),
             h_inv: Mat::zeros(m, m),
+            own: Mat::zeros(m, m),
             rhs: Mat::zeros(m, d_max + 1),
             lhs: Mat::zeros(p + 2 * m, d_max),
             rhs_p: Mat::zeros(p + 2 * m, d_max),
@@ -262,12 +268,17 @@ impl Solver {
                 what: "predictors' T_max",
             });
         }
-        let inputs: Vec<usize> = costs.players.iter().map(|p| p.inputs).collect();
-        if inputs != dims.inputs
+        let same_inputs = costs
+            .players
+            .iter()
+            .map(|p| p.inputs)
+            .eq(dims.inputs.iter().copied());
+        if !same_inputs
             || pred.m() != dims.m()
             || pred.p() != dims.outputs
             || pred.t_ini() != dims.t_ini
         {
+            let inputs: Vec<usize> = costs.players.iter().map(|p| p.inputs).collect();
             return Err(BackwardError::Dimensions(format!(
                 "solver built for inputs {:?}, p = {}, t_ini = {}; got inputs {:?}, p = {}, t_ini = {}",
                 dims.inputs,
@@ -344,6 +355,29 @@ impl Solver {
                 for c in 0..mi {
                     self.h[(o + r, o + c)] += rii[(r, c)];
                 }
+            }
+        }
+
+        // Each player's stage problem must be strictly convex in their own input, or the
+        // stationary point is no best response: the (i, i) block of H̃_t must be positive definite.
+        for (i, pl) in costs.players.iter().enumerate() {
+            let (o, mi) = (self.offsets[i], pl.inputs);
+            let mut own = self.own.get_mut(..mi, ..mi);
+            own.copy_from(self.h.get(o..o + mi, o..o + mi));
+            let stack = MemStack::new(&mut self.mem);
+            if cholesky::cholesky_in_place(
+                own,
+                Default::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .is_err()
+            {
+                return Err(BackwardError::NotConvex {
+                    stage: t,
+                    player: i,
+                });
             }
         }
 
@@ -497,18 +531,16 @@ impl Solver {
 
             // P^i_t = δ P_11 + lower([Ĝ; K; Z]ᵀ [QĜ; Z; K]) (eq. 1-3), in place.
             let mut p11 = self.p[i].get_mut(..d, ..d);
-            let accum = if last {
-                Accum::Replace
-            } else {
-                if delta != 1.0 {
-                    scale_lower(p11.rb_mut(), delta);
-                }
-                Accum::Add
-            };
+            // Accumulate into the scaled triangle (zeroed at t = T, where P_{T+1} = 0).
+            if last {
+                scale_lower(p11.rb_mut(), 0.0);
+            } else if delta != 1.0 {
+                scale_lower(p11.rb_mut(), delta);
+            }
             triangular::matmul(
                 p11,
                 BlockStructure::TriangularLower,
-                accum,
+                Accum::Add,
                 self.lhs.get(.., ..d).transpose(),
                 BlockStructure::Rectangular,
                 self.rhs_p.get(.., ..d),
@@ -637,10 +669,17 @@ fn sym(a: MatRef<'_, f64>, r: usize, c: usize) -> f64 {
     }
 }
 
+/// Multiplies the lower triangle by `by` (`by = 0` clears it, whatever it held).
 fn scale_lower(mut a: MatMut<'_, f64>, by: f64) {
+    let n = a.nrows();
     for c in 0..a.ncols() {
-        for r in c..a.nrows() {
-            a[(r, c)] *= by;
+        let mut col = a.rb_mut().col_mut(c).subrows_mut(c, n - c);
+        if by == 0.0 {
+            col.fill(0.0);
+        } else {
+            for x in col.iter_mut() {
+                *x *= by;
+            }
         }
     }
 }

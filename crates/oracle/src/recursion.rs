@@ -2,6 +2,7 @@
 
 use ddgame_game::{mat_to_rows, Costs, Rows, System};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt::factor as cholesky;
 use faer::linalg::lu::partial_pivoting as lu;
 use faer::linalg::matmul::matmul;
 use faer::reborrow::*;
@@ -19,6 +20,9 @@ pub enum OracleError {
         condition: f64,
         limit: f64,
     },
+    /// A player's stage problem is not convex in their own input ((H̄)_{u^i,u^i} not positive definite).
+    #[error("players[{player}]'s problem {at} is not convex in their own input: the stationary point is no equilibrium")]
+    NotConvex { at: String, player: usize },
     /// The infinite-horizon iteration did not settle.
     #[error("the finite-horizon gains did not settle within {iterations} iterations (last change {change:.3e} > tolerance {tol:.1e})")]
     NotConverged {
@@ -123,6 +127,7 @@ impl Recursion {
         let mem = MemBuffer::new(StackReq::any_of(&[
             lu::factor::lu_in_place_scratch::<usize, f64>(m, m, Par::Seq, Default::default()),
             lu::inverse::inverse_scratch::<usize, f64>(m, Par::Seq),
+            cholesky::cholesky_in_place_scratch::<f64>(m, Par::Seq, Default::default()),
         ]));
         Recursion {
             n,
@@ -234,6 +239,26 @@ impl Recursion {
                 for c in 0..pl.inputs {
                     self.h[(o + r, o + c)] += rii[(r, c)];
                 }
+            }
+        }
+        for (i, pl) in costs.players.iter().enumerate() {
+            let (o, mi) = (self.offsets[i], pl.inputs);
+            let mut own = self.lu.get_mut(..mi, ..mi);
+            own.copy_from(self.h.get(o..o + mi, o..o + mi));
+            let stack = MemStack::new(&mut self.mem);
+            if cholesky::cholesky_in_place(
+                own,
+                Default::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            )
+            .is_err()
+            {
+                return Err(OracleError::NotConvex {
+                    at: format!("{} steps before the end", self.steps + 1),
+                    player: i,
+                });
             }
         }
         let kappa = self.invert_h();
@@ -569,6 +594,10 @@ pub fn finite_horizon(
                 at: format!("at stage t = {t}"),
                 condition,
                 limit,
+            },
+            OracleError::NotConvex { player, .. } => OracleError::NotConvex {
+                at: format!("at stage t = {t}"),
+                player,
             },
             e => e,
         })?;
