@@ -81,7 +81,8 @@ mod tests {
             traj(2, 1, 1, 100.0),
             traj(4, 1, 1, 1000.0),
         ];
-        assert_eq!(columns(&data, 3), 3 + 0 + 2);
+        // 3 windows of the first trajectory, none of the second (too short), 2 of the third.
+        assert_eq!(columns(&data, 3), 5);
         let xt = hankel_transposed(&data, 3, RowLayout::PastFuture { t_ini: 1 });
         assert_eq!(xt.shape(), (5, 6));
         // Row order: u_0 | y_0 | u_1 u_2 | y_1 y_2; window j of trajectory 1 starts at time j.

@@ -106,8 +106,8 @@ fn probe(
     let singular_values = if cols == 0 {
         Vec::new()
     } else {
-        xt.singular_values()
-            .map_err(|_| ddgame_pinv::PinvError::NoConvergence)?
+        // pinv's SVD keeps the accuracy the rank cut needs on very tall matrices.
+        ddgame_pinv::singular_values(xt.as_ref())?
     };
     let info = rank_of_singular_values(&singular_values, rows, cols, opts.tol);
     Ok(DepthRank {

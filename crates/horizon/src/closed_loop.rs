@@ -18,6 +18,9 @@ pub struct ClosedLoop {
     pub divergent: bool,
 }
 
+/// A recorded closed loop: inputs (steps × m) and outputs (steps × p).
+pub type InputsOutputs = (Mat<f64>, Mat<f64>);
+
 /// Simulates `steps` steps from the window `z0` with the stacked gains (K, L), all players
 /// together (rows in player order), and returns the costs; with `record`, also the inputs
 /// (steps × m) and outputs (steps × p). Cost: O(steps · d_0 (m + p)) plus one d_0 × d_0
@@ -30,7 +33,7 @@ pub fn closed_loop(
     z0: ColRef<'_, f64>,
     steps: usize,
     record: bool,
-) -> (ClosedLoop, Option<(Mat<f64>, Mat<f64>)>) {
+) -> (ClosedLoop, Option<InputsOutputs>) {
     let (m, p) = (w.m, w.p);
     let offsets = costs.input_offsets();
     let n = costs.players.len();
@@ -80,7 +83,8 @@ pub fn closed_loop(
     let result = ClosedLoop {
         cost: acc.iter().map(|&c| c.is_finite().then_some(c)).collect(),
         spectral_radius: rho,
-        divergent: !(rho < 1.0),
+        // A NaN radius (failed eigenvalues) counts as divergent too.
+        divergent: rho.is_nan() || rho >= 1.0,
     };
     (result, traj)
 }

@@ -22,7 +22,7 @@ mod play;
 mod sweep;
 mod window;
 
-pub use closed_loop::{closed_loop, ClosedLoop};
+pub use closed_loop::{closed_loop, ClosedLoop, InputsOutputs};
 pub use error::HorizonError;
 pub use gains::{backward_gains, window_gains, FirstStageGains};
 pub use play::{play, Play, RecedingHorizon, Trajectory};

@@ -72,6 +72,10 @@ pub struct Sweep {
     pub horizons: Vec<HorizonResult>,
     /// The first T with max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ ≤ ε, or `null`.
     pub selected_horizon: Option<usize>,
+    /// The first T from which every later change within the sweep stays ≤ ε, or `null`.
+    /// It differs from `selected_horizon` when the change dips below ε and rises again: a
+    /// spurious early stop of Algorithm 2, which the message then points out.
+    pub settled_horizon: Option<usize>,
     pub method: Method,
     pub tol: f64,
     pub steps: usize,
@@ -147,8 +151,17 @@ pub fn sweep(
         })
         .collect();
     let selected = changes.iter().position(|&c| c <= opts.tol).map(|i| i + 1);
-    let message = match selected {
-        Some(t) => format!("converged at T = {t}: max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ = {:.3e} ≤ ε = {}", changes[t - 1], opts.tol),
+    let settled = match changes.iter().rposition(|&c| c.is_nan() || c > opts.tol) {
+        Some(last_above) if last_above + 1 < changes.len() => Some(last_above + 2),
+        Some(_) => None,
+        None => (!changes.is_empty()).then_some(1),
+    };
+    let mut message = match selected {
+        Some(t) => format!(
+            "converged at T = {t}: max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ = {:.3e} ≤ ε = {}",
+            changes[t - 1],
+            opts.tol
+        ),
         None => format!(
             "not converged: the sweep reached T_max = {} with max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ still above ε = {} (last {:.3e})",
             opts.t_max,
@@ -156,9 +169,21 @@ pub fn sweep(
             changes.last().copied().unwrap_or(f64::NAN)
         ),
     };
+    if let (Some(t), Some(u)) = (selected, settled) {
+        if u != t {
+            message.push_str(&format!(
+                "; the change rises above ε again after T = {t} and stays below it only from T = {u} on"
+            ));
+        }
+    } else if let (Some(t), None) = (selected, settled) {
+        message.push_str(&format!(
+            "; the change rises above ε again after T = {t} and is above it at T_max"
+        ));
+    }
     Ok(Sweep {
         horizons,
         selected_horizon: selected,
+        settled_horizon: settled,
         method: opts.method,
         tol: opts.tol,
         steps: opts.steps,

@@ -45,9 +45,10 @@ fn sweep_reproduces_figures_1_and_2() {
     // Figure 1: K_1(T), L_1(T) settle on the printed K*, L*.
     let last = &s.horizons[49];
     for i in 0..2 {
-        for j in 0..8 {
+        for (j, printed) in PAPER_K[i].iter().enumerate() {
+            // Printed to three decimals: agree to half a unit of the last digit.
             assert!(
-                (last.k1[i][j] - PAPER_K[i][j]).abs() <= 5e-4 + 1e-12,
+                (last.k1[i][j] - printed).abs() <= 5e-4 + 1e-12,
                 "K[{i}][{j}]"
             );
         }
@@ -73,21 +74,21 @@ fn sweep_reproduces_figures_1_and_2() {
     )
     .unwrap();
     let known = known.cost.unwrap();
-    for i in 0..2 {
+    for (i, &known_i) in known.iter().enumerate() {
         let j = last.closed_loop_cost[i].unwrap();
-        eprintln!("player {}: J̃(50) = {j:.6}, J(x1) = {:.6}", i + 1, known[i]);
+        eprintln!("player {}: J̃(50) = {j:.6}, J(x1) = {:.6}", i + 1, known_i);
         // K_1(50) is within ~1e-6 of its limit; the cost gap shrinks with it (Theorem 4).
         assert!(
-            (j - known[i]).abs() <= 1e-4 * known[i].abs().max(1.0),
+            (j - known_i).abs() <= 1e-4 * known_i.abs().max(1.0),
             "player {}: {j} vs {}",
             i + 1,
-            known[i]
+            known_i
         );
         let j20 = s.horizons[19].closed_loop_cost[i].unwrap();
         assert!(
-            (j20 - known[i]).abs() <= 0.02 * known[i].abs().max(1.0),
+            (j20 - known_i).abs() <= 0.02 * known_i.abs().max(1.0),
             "T = 20 is already close: {j20} vs {}",
-            known[i]
+            known_i
         );
     }
     // The backward method gives the same sweep.

@@ -112,7 +112,7 @@ pub fn lag(sys: &System) -> usize {
 pub fn random_system(rng: &mut ChaCha8Rng, n: usize, m: usize, p: usize, radius: f64) -> System {
     let mut a = Mat::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
     let rho = spectral_radius(&a).max(1e-3);
-    a = a * faer::Scale(radius / rho);
+    a *= faer::Scale(radius / rho);
     System {
         a,
         b: Mat::from_fn(n, m, |_, _| rng.random_range(-1.0..1.0)),
@@ -277,4 +277,336 @@ pub fn game_shapes(max_horizon: usize) -> impl Strategy<Value = GameShape> {
                 seed,
             },
         )
+}
+
+/// Linear-algebra and data helpers for the property tests of `hankel` and `horizon`: the true
+/// structure matrices of a known system (observability, Toeplitz, behavior), seeded random data,
+/// and numerical ranks, so that tests can check the data layer against the system it came from.
+pub mod sysdata {
+    use ddgame_game::{uniform_inputs, System, Trajectory};
+    use faer::{Col, Mat, MatRef};
+    use rand::{Rng, SeedableRng};
+    pub use rand_chacha::ChaCha8Rng;
+
+    /// A seeded generator (the tests' crates do not depend on `rand` themselves).
+    pub fn rng(seed: u64) -> ChaCha8Rng {
+        ChaCha8Rng::seed_from_u64(seed)
+    }
+
+    /// A number uniform on [lo, hi).
+    pub fn uniform(rng: &mut ChaCha8Rng, lo: f64, hi: f64) -> f64 {
+        rng.random_range(lo..hi)
+    }
+
+    /// An integer uniform on lo..=hi.
+    pub fn uniform_usize(rng: &mut ChaCha8Rng, lo: usize, hi: usize) -> usize {
+        rng.random_range(lo..=hi)
+    }
+
+    /// A rows × cols matrix with entries uniform on [−range, range).
+    pub fn random_mat(rng: &mut ChaCha8Rng, rows: usize, cols: usize, range: f64) -> Mat<f64> {
+        Mat::from_fn(rows, cols, |_, _| rng.random_range(-range..range))
+    }
+
+    /// A vector with entries uniform on [−range, range).
+    pub fn random_col(rng: &mut ChaCha8Rng, len: usize, range: f64) -> Col<f64> {
+        Col::from_fn(len, |_| rng.random_range(-range..range))
+    }
+
+    /// The L-step observability matrix col(C, CA, …, CA^{L−1}) (Lp × n).
+    pub fn observability(sys: &System, depth: usize) -> Mat<f64> {
+        let (n, p) = (sys.n(), sys.p());
+        let mut o = Mat::<f64>::zeros(depth * p, n);
+        let mut block = sys.c.clone();
+        for k in 0..depth {
+            o.get_mut(k * p..(k + 1) * p, ..).copy_from(&block);
+            block = &block * &sys.a;
+        }
+        o
+    }
+
+    /// The controllability matrix [B, AB, …, A^{n−1}B] (n × nm).
+    pub fn controllability(sys: &System) -> Mat<f64> {
+        let (n, m) = (sys.n(), sys.m());
+        let mut c = Mat::<f64>::zeros(n, n * m);
+        let mut block = sys.b.clone();
+        for k in 0..n {
+            c.get_mut(.., k * m..(k + 1) * m).copy_from(&block);
+            block = &sys.a * &block;
+        }
+        c
+    }
+
+    /// The block lower-triangular Toeplitz matrix of Markov parameters (Lp × Lm): block (i, j)
+    /// is D for i = j and C A^{i−j−1} B for i > j, so that col(y_1..y_L) = O_L x_1 + T_L col(u_1..u_L).
+    pub fn toeplitz(sys: &System, depth: usize) -> Mat<f64> {
+        let (m, p) = (sys.m(), sys.p());
+        let mut markov = Vec::with_capacity(depth);
+        markov.push(sys.d.clone());
+        let mut cab = sys.c.clone();
+        for _ in 1..depth {
+            markov.push(&cab * &sys.b);
+            cab = &cab * &sys.a;
+        }
+        let mut t = Mat::<f64>::zeros(depth * p, depth * m);
+        for i in 0..depth {
+            for j in 0..=i {
+                t.get_mut(i * p..(i + 1) * p, j * m..(j + 1) * m)
+                    .copy_from(&markov[i - j]);
+            }
+        }
+        t
+    }
+
+    /// A basis (not orthonormal) of the restricted behavior B_L in the window layout
+    /// col(u_1 … u_L, y_1 … y_L) of interface.md: the columns of [[I, 0], [T_L, O_L]]
+    /// (L(m+p) × (Lm + n)); full column rank when L ≥ lag.
+    pub fn behavior_matrix(sys: &System, depth: usize) -> Mat<f64> {
+        let (n, m, p) = (sys.n(), sys.m(), sys.p());
+        let um = depth * m;
+        let mut w = Mat::<f64>::zeros(depth * (m + p), um + n);
+        w.get_mut(..um, ..um)
+            .copy_from(Mat::<f64>::identity(um, um));
+        w.get_mut(um.., ..um).copy_from(toeplitz(sys, depth));
+        w.get_mut(um.., um..).copy_from(observability(sys, depth));
+        w
+    }
+
+    /// Singular values, non-increasing.
+    pub fn singular_values(a: MatRef<'_, f64>) -> Vec<f64> {
+        if a.nrows() == 0 || a.ncols() == 0 {
+            return Vec::new();
+        }
+        a.singular_values().expect("svd")
+    }
+
+    /// Number of singular values above `rel · σ_1`.
+    pub fn rank_rel(a: MatRef<'_, f64>, rel: f64) -> usize {
+        let s = singular_values(a);
+        let Some(&s1) = s.first() else { return 0 };
+        s.iter().filter(|&&x| x > rel * s1).count()
+    }
+
+    /// σ_k / σ_1 for k = `rank` (the smallest of the first `rank` singular values relative to
+    /// the largest); 0 when `rank` exceeds the number of singular values.
+    pub fn relative_sigma(a: MatRef<'_, f64>, rank: usize) -> f64 {
+        let s = singular_values(a);
+        if rank == 0 {
+            return 1.0;
+        }
+        match (s.first(), s.get(rank - 1)) {
+            (Some(&s1), Some(&sr)) if s1 > 0.0 => sr / s1,
+            _ => 0.0,
+        }
+    }
+
+    /// Orthogonal projector onto the column space of `a` (rank cut at `rel · σ_1`).
+    pub fn range_projector(a: MatRef<'_, f64>, rel: f64) -> Mat<f64> {
+        let svd = a.thin_svd().expect("svd");
+        let s = svd.S();
+        let s1 = if s.dim() > 0 { s[0] } else { 0.0 };
+        let r = (0..s.dim()).filter(|&j| s[j] > rel * s1).count();
+        let u = svd.U().get(.., ..r);
+        u * u.transpose()
+    }
+
+    /// One trajectory per entry of `lengths`, from random initial states in [−1, 1]^n, with
+    /// inputs uniform on [−range, range] seeded by `seed + s` (reproducible).
+    pub fn simulate_data(
+        sys: &System,
+        rng: &mut ChaCha8Rng,
+        seed: u64,
+        lengths: &[usize],
+        range: f64,
+    ) -> Vec<Trajectory> {
+        lengths
+            .iter()
+            .enumerate()
+            .map(|(s, &len)| {
+                let u = uniform_inputs(seed.wrapping_add(s as u64), len, sys.m(), range);
+                let x0 = random_col(rng, sys.n(), 1.0);
+                let (y, _) = sys.simulate(x0.as_ref(), u.as_ref());
+                Trajectory { u, y }
+            })
+            .collect()
+    }
+
+    /// col(u_1 … u_L, y_1 … y_L) of a window given as L × m inputs and L × p outputs, oldest
+    /// first (interface.md layout).
+    pub fn stack_window(u: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Col<f64> {
+        let (len, m, p) = (u.nrows(), u.ncols(), y.ncols());
+        Col::from_fn(len * (m + p), |k| {
+            if k < len * m {
+                u[(k / m, k % m)]
+            } else {
+                let k = k - len * m;
+                y[(k / p, k % p)]
+            }
+        })
+    }
+
+    /// Splits `total` into `parts` positive integers at random (`total ≥ parts ≥ 1`).
+    pub fn random_split(rng: &mut ChaCha8Rng, total: usize, parts: usize) -> Vec<usize> {
+        assert!(
+            parts >= 1 && total >= parts,
+            "split {total} into {parts} positive parts"
+        );
+        let mut out = vec![1usize; parts];
+        for _ in 0..total - parts {
+            out[rng.random_range(0..parts)] += 1;
+        }
+        out
+    }
+}
+
+/// Independent checks for the property tests of Algorithm 1 and the oracle: the game's costs by
+/// direct summation (eq. 2.2), matrix powers, and a proptest runner that counts skipped cases so
+/// that a property which skips most of its cases fails instead of passing vacuously.
+pub mod checks {
+    use std::cell::RefCell;
+    use std::collections::BTreeMap;
+
+    use ddgame_game::Player;
+    use faer::{Mat, MatRef};
+    use proptest::strategy::Strategy;
+    use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
+
+    /// A^k (A^0 = I).
+    pub fn mat_pow(a: MatRef<'_, f64>, k: usize) -> Mat<f64> {
+        let mut out = Mat::<f64>::identity(a.nrows(), a.ncols());
+        for _ in 0..k {
+            out = a * &out;
+        }
+        out
+    }
+
+    /// One player's cost by direct summation, with the scale rounding errors are relative to.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct DirectCost {
+        /// J^i = ½ Σ_t δ_i^{t−1} [(y_t − l^i_t)ᵀ Q^i (y_t − l^i_t) + Σ_j (u^j_t)ᵀ R^{ij} u^j_t].
+        pub value: f64,
+        /// The same sum with |Q^i|, |R^{ij}|, |y_t − l^i_t|, |u^j_t| entrywise: a bound on the size
+        /// of the terms, so that rounding in `value` is at most a few ε·(entries per term)·`magnitude`.
+        pub magnitude: f64,
+    }
+
+    /// Every player's cost (paper eq. 2.2) of the trajectory `u` (T × m, row t−1 = u_t, players'
+    /// inputs in player order) and `y` (T × p), summed term by term. References are read at
+    /// stages 1..T; a per-stage reference must cover T stages.
+    pub fn direct_costs(
+        players: &[Player],
+        u: MatRef<'_, f64>,
+        y: MatRef<'_, f64>,
+    ) -> Vec<DirectCost> {
+        let horizon = u.nrows();
+        let p = y.ncols();
+        let mut offsets = Vec::with_capacity(players.len());
+        let mut acc = 0;
+        for pl in players {
+            offsets.push(acc);
+            acc += pl.inputs;
+        }
+        players
+            .iter()
+            .map(|pl| {
+                let (mut value, mut magnitude) = (0.0, 0.0);
+                let mut weight = 1.0;
+                for t in 1..=horizon {
+                    let l = pl.reference.at(t).expect("reference covers the horizon");
+                    let e: Vec<f64> = (0..p).map(|k| y[(t - 1, k)] - l[k]).collect();
+                    let (mut v, mut mag) = (0.0, 0.0);
+                    for r in 0..p {
+                        for c in 0..p {
+                            v += e[r] * pl.q[(r, c)] * e[c];
+                            mag += (e[r] * pl.q[(r, c)] * e[c]).abs();
+                        }
+                    }
+                    for (j, rij) in pl.r.iter().enumerate() {
+                        let o = offsets[j];
+                        for r in 0..rij.nrows() {
+                            for c in 0..rij.ncols() {
+                                let term = u[(t - 1, o + r)] * rij[(r, c)] * u[(t - 1, o + c)];
+                                v += term;
+                                mag += term.abs();
+                            }
+                        }
+                    }
+                    value += 0.5 * weight * v;
+                    magnitude += 0.5 * weight * mag;
+                    weight *= pl.discount;
+                }
+                DirectCost { value, magnitude }
+            })
+            .collect()
+    }
+
+    /// What one counted case did.
+    #[derive(Clone, Debug, PartialEq, Eq)]
+    pub enum Case {
+        /// The property was checked.
+        Ran,
+        /// The case was not checked, for the stated reason (e.g. "oracle: NotConvex").
+        Skipped(String),
+    }
+
+    /// How many cases ran and why the others were skipped.
+    #[derive(Clone, Debug, Default, PartialEq, Eq)]
+    pub struct CaseCounts {
+        pub ran: usize,
+        pub skipped: BTreeMap<String, usize>,
+    }
+
+    impl CaseCounts {
+        /// Number of skipped cases.
+        pub fn skipped_total(&self) -> usize {
+            self.skipped.values().sum()
+        }
+    }
+
+    /// Runs `cases` proptest cases of `strategy` with a deterministic generator (the same shapes
+    /// on every run, so the counts are reproducible) and no failure persistence. Panics with the
+    /// shrunk failing input when `test` fails, and when fewer than `min_ran_fraction` of the cases
+    /// ran (so that a property that skips most cases cannot pass vacuously). Prints the counts.
+    pub fn run_counted<S: Strategy>(
+        name: &str,
+        cases: u32,
+        min_ran_fraction: f64,
+        strategy: S,
+        test: impl Fn(S::Value) -> Result<Case, TestCaseError>,
+    ) -> CaseCounts {
+        let config = Config {
+            cases,
+            failure_persistence: None,
+            ..Config::default()
+        };
+        let mut runner =
+            TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha));
+        let counts = RefCell::new(CaseCounts::default());
+        let result = runner.run(&strategy, |value| {
+            let case = test(value)?;
+            let mut c = counts.borrow_mut();
+            match case {
+                Case::Ran => c.ran += 1,
+                Case::Skipped(why) => *c.skipped.entry(why).or_insert(0) += 1,
+            }
+            Ok(())
+        });
+        if let Err(e) = result {
+            panic!("{name}: {e}");
+        }
+        let counts = counts.into_inner();
+        let total = counts.ran + counts.skipped_total();
+        eprintln!(
+            "{name}: {} of {total} cases ran; skipped: {:?}",
+            counts.ran, counts.skipped
+        );
+        assert!(
+            counts.ran as f64 >= min_ran_fraction * total as f64,
+            "{name}: only {} of {total} cases ran (need {:.0}%); skipped: {:?}",
+            counts.ran,
+            100.0 * min_ran_fraction,
+            counts.skipped
+        );
+        counts
+    }
 }
