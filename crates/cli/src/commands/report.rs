@@ -1,0 +1,167 @@
+//! `ddgame report`: the main job — check the data, sweep the horizons, compare with the known
+//! game, write the JSON report and the figures, and print a short summary.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use serde::{Deserialize, Serialize};
+
+use super::check::{self, CheckDoc};
+use super::sweep::{self, MethodArg, SweepArgs, SweepDoc};
+use super::{load, DataArgs, OutputArgs};
+use crate::error::CliError;
+
+#[derive(Args, Debug)]
+pub struct ReportArgs {
+    /// The problem file.
+    pub file: PathBuf,
+    /// Largest horizon swept (at most t_limit).
+    #[arg(long, default_value_t = 50)]
+    pub t_max: usize,
+    /// Folder for report.json and the figures (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "out")]
+    pub out_dir: PathBuf,
+    /// How K_1(T), L_1(T) are computed.
+    #[arg(long, value_enum, default_value = "window")]
+    pub method: MethodArg,
+    /// ε of the convergence test.
+    #[arg(long, default_value_t = 0.01)]
+    pub tol: f64,
+    /// M, the closed-loop steps per horizon.
+    #[arg(long, default_value_t = 1000)]
+    pub steps: usize,
+    #[command(flatten)]
+    pub data: DataArgs,
+}
+
+/// report.json: the check and the sweep together.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct ReportDoc {
+    pub check: CheckDoc,
+    pub sweep: SweepDoc,
+}
+
+pub fn run(a: ReportArgs, quiet: bool) -> Result<(), CliError> {
+    let game = load(&a.file)?;
+    let (check_doc, rank) = check::compute(&game, &a.data, None)?;
+    let sweep_args = SweepArgs {
+        file: a.file.clone(),
+        t_max: a.t_max,
+        method: a.method,
+        tol: a.tol,
+        steps: a.steps,
+        max_steps: usize::MAX,
+        max_condition: 1e12,
+        plot: None,
+        data: a.data.clone(),
+        out: OutputArgs {
+            output: None,
+            format: None,
+        },
+    };
+    let sweep_doc = sweep::compute(&game, &sweep_args, quiet)?;
+    std::fs::create_dir_all(&a.out_dir)
+        .map_err(|e| CliError::input(format!("--out-dir {}: {e}", a.out_dir.display())))?;
+    let mut written = super::plots::sweep_figures(&a.out_dir, &game, &sweep_doc)?;
+    written.extend(super::plots::singular_values(&a.out_dir, &rank)?);
+    let doc = ReportDoc {
+        check: check_doc,
+        sweep: sweep_doc,
+    };
+    let json = a.out_dir.join("report.json");
+    crate::output::emit("report", &doc, Some(&json), crate::output::Format::Json)?;
+    written.insert(0, json);
+    print!("{}", summary(&game, &doc, &written));
+    Ok(())
+}
+
+fn fmt_row(v: &[f64]) -> String {
+    let cells: Vec<String> = v.iter().map(|x| format!("{x:7.3}")).collect();
+    format!("[{}]", cells.join(","))
+}
+
+/// The human summary printed by `report`.
+fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> String {
+    let (c, s) = (&doc.check, &doc.sweep);
+    let mut out = String::new();
+    out.push_str(&format!(
+        "data: order n = {}, lag = {}, t_limit = {} (T_ini = {}); initial data {} (residual {:.1e})\n",
+        c.order,
+        c.lag,
+        c.t_limit,
+        c.t_ini,
+        if c.initial_consistent { "consistent" } else { "INCONSISTENT" },
+        c.initial_residual
+    ));
+    for w in &c.warnings {
+        out.push_str(&format!("warning: {w}\n"));
+    }
+    out.push_str(&format!(
+        "sweep T = 1..{} ({:?}): {}\n",
+        s.horizons.len(),
+        s.method,
+        s.message
+    ));
+    // Show the strategy where the gains have settled; Algorithm 2's first stop may be early.
+    let pick = s
+        .settled_horizon
+        .or(s.selected_horizon)
+        .unwrap_or(s.horizons.len());
+    let h = &s.horizons[pick - 1];
+    let last = s.horizons.last().expect("at least one horizon");
+    let offsets = game.input_offsets();
+    let mut shown = vec![pick];
+    if last.horizon != pick {
+        shown.push(last.horizon);
+    }
+    for t in shown {
+        let h = &s.horizons[t - 1];
+        out.push_str(&format!("strategy at T = {t}: u^i_t = K^i U_0(t) + L^i (U_0(t): last T_ini inputs, then outputs, oldest first)\n"));
+        for (i, pl) in game.players.iter().enumerate() {
+            for r in offsets[i]..offsets[i] + pl.inputs {
+                out.push_str(&format!(
+                    "  {:<10} K = {}  L = {:7.3}\n",
+                    pl.name,
+                    fmt_row(&h.k1[r]),
+                    h.l1[r]
+                ));
+            }
+        }
+    }
+    out.push_str("closed-loop cost J̃^i(T):\n");
+    for (i, pl) in game.players.iter().enumerate() {
+        let show = |x: Option<f64>| {
+            x.map(|v| format!("{v:.6}"))
+                .unwrap_or_else(|| "non-finite".into())
+        };
+        let known = s
+            .known_cost
+            .as_ref()
+            .map(|k| format!("   known game J^i(x1) = {:.6}", k[i]))
+            .unwrap_or_default();
+        out.push_str(&format!(
+            "  {:<10} T = {pick}: {}   T = {}: {}{known}\n",
+            pl.name,
+            show(h.closed_loop_cost[i]),
+            last.horizon,
+            show(last.closed_loop_cost[i])
+        ));
+    }
+    let divergent: Vec<String> = s
+        .horizons
+        .iter()
+        .filter(|h| h.divergent)
+        .map(|h| h.horizon.to_string())
+        .collect();
+    if !divergent.is_empty() {
+        out.push_str(&format!(
+            "divergent closed loops at T = {}\n",
+            divergent.join(", ")
+        ));
+    }
+    out.push_str("wrote:\n");
+    for p in written {
+        out.push_str(&format!("  {}\n", p.display()));
+    }
+    out
+}

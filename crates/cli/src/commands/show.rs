@@ -1,0 +1,39 @@
+//! `ddgame show`: a bincode result printed as JSON, so no result is locked in a binary file.
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use crate::error::CliError;
+use crate::output::bincode_kind;
+
+#[derive(Args, Debug)]
+pub struct ShowArgs {
+    /// A result written with `--format bincode`.
+    pub file: PathBuf,
+}
+
+/// Largest result file read.
+const MAX_BYTES: u64 = 1 << 30;
+
+pub fn run(a: ShowArgs) -> Result<(), CliError> {
+    let name = a.file.display().to_string();
+    let len = std::fs::metadata(&a.file)
+        .map_err(|e| CliError::input(format!("{name}: {e}")))?
+        .len();
+    if len > MAX_BYTES {
+        return Err(CliError::input(format!(
+            "{name}: {len} bytes, more than the {MAX_BYTES} allowed"
+        )));
+    }
+    let bytes = std::fs::read(&a.file).map_err(|e| CliError::input(format!("{name}: {e}")))?;
+    let (kind, payload) =
+        bincode_kind(&bytes).map_err(|e| CliError::input(format!("{name}: {}", e.message)))?;
+    let json = super::decode_any(&kind, payload)
+        .map_err(|e| CliError::input(format!("{name}: {}", e.message)))?;
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&json).unwrap_or_default()
+    );
+    Ok(())
+}

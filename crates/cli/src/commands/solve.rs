@@ -1,0 +1,72 @@
+//! `ddgame solve`: Algorithm 1 for one horizon.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use ddgame_backward::{Dims, Solver, SolverSettings, StageGains};
+use ddgame_hankel::predictors_for_horizon;
+use serde::{Deserialize, Serialize};
+
+use super::{initial_window, load, DataArgs, OutputArgs};
+use crate::error::CliError;
+
+#[derive(Args, Debug)]
+pub struct SolveArgs {
+    /// The problem file.
+    pub file: PathBuf,
+    /// T, the number of stages.
+    #[arg(long)]
+    pub horizon: usize,
+    /// H̃_t counts as singular above this condition number κ₁.
+    #[arg(long, default_value_t = 1e12)]
+    pub max_condition: f64,
+    /// Also print P^i_1, S^i_1, w^i_1.
+    #[arg(long)]
+    pub with_value: bool,
+    #[command(flatten)]
+    pub data: DataArgs,
+    #[command(flatten)]
+    pub out: OutputArgs,
+}
+
+/// The `solve` document.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct SolveDoc {
+    pub horizon: usize,
+    pub stages: Vec<StageGains>,
+    pub cost: Vec<f64>,
+    pub max_condition: f64,
+    pub initial_residual: f64,
+    /// P^i_1, S^i_1, w^i_1 with --with-value (null otherwise; kept so bincode stays positional).
+    pub value: Option<Vec<ddgame_backward::PlayerValue>>,
+}
+
+pub fn run(a: SolveArgs) -> Result<(), CliError> {
+    let game = load(&a.file)?;
+    super::positive("--max-condition", a.max_condition)?;
+    let opts = a.data.rank_options()?;
+    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, a.horizon, &opts)?;
+    let (z0, residual) = initial_window(&game, &pred, &a.data)?;
+    let dims = Dims {
+        inputs: game.players.iter().map(|p| p.inputs).collect(),
+        outputs: game.p(),
+        t_ini: game.t_ini,
+        t_max: a.horizon,
+    };
+    let settings = SolverSettings {
+        max_condition: a.max_condition,
+        ..Default::default()
+    };
+    let mut solver = Solver::new(dims, settings);
+    solver.solve(&pred, game.costs(), a.horizon)?;
+    let eq = solver.equilibrium(z0.as_ref());
+    let doc = SolveDoc {
+        horizon: eq.horizon,
+        stages: eq.stages,
+        cost: eq.cost,
+        max_condition: eq.max_condition,
+        initial_residual: residual,
+        value: a.with_value.then_some(eq.value),
+    };
+    a.out.emit("solve", &doc)
+}

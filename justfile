@@ -1,0 +1,37 @@
+# Everyday commands of ddgame. Nothing here is required: each recipe is one plain command.
+
+default:
+    @just --list
+
+# Build the ddgame binary.
+build:
+    cargo build --release -p ddgame-cli
+
+# Run every test.
+test:
+    cargo test --workspace
+
+# Lints and formatting, as CI checks them.
+lint:
+    cargo fmt --all -- --check
+    cargo clippy --workspace --all-targets -- -D warnings
+
+# The main job on the bundled example.
+example:
+    cargo run --release -p ddgame-cli -- report testdata/paper/problem.json --t-max 50 --out-dir out/paper
+
+# Regenerate the figures checked into docs/.
+figures:
+    cargo run --release -p ddgame-cli -- report testdata/paper/problem.json --t-max 50 --out-dir docs/figures > docs/figures/summary.txt
+
+# Regenerate the paper's test data from its system.
+testdata:
+    cargo run --release -p ddgame-cli -- simulate testdata/paper/system.json --lengths 500 --seed 1 --range 5 --initial-state=-1,-1,-1 --keep-initial-inputs -o testdata/paper/problem.json
+
+# Criterion benchmarks.
+bench:
+    cargo bench -p ddgame-benches
+
+# Run every fuzz target for SECONDS each (nightly toolchain and cargo-fuzz).
+fuzz SECONDS="600":
+    for t in $(cd fuzz && cargo +nightly fuzz list); do (cd fuzz && cargo +nightly fuzz run "$t" -- -max_total_time={{SECONDS}}); done
