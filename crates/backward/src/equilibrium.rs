@@ -18,15 +18,20 @@ pub struct StageGains {
 /// V^i_1(U_0) = ½ U_0ᵀ P^i_1 U_0 + (S^i_1)ᵀ U_0 + w^i_1 of one player (Theorem 2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlayerValue {
+    /// P^i_1 (d_0 × d_0, symmetric).
     pub p: Rows,
+    /// S^i_1 (d_0 entries).
     pub s: Vec<f64>,
+    /// w^i_1.
     pub w: f64,
 }
 
 /// The feedback Nash equilibrium of a T-stage game (Algorithm 1's output).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Equilibrium {
+    /// T, the number of stages.
     pub horizon: usize,
+    /// K_t, L_t for t = 1..T.
     pub stages: Vec<StageGains>,
     /// J^{i*} at the given initial data, one per player.
     pub cost: Vec<f64>,

@@ -8,6 +8,8 @@
 //! The solver is sized once for (N, m_i, p, T_ini, T_max); [`Solver::solve`] for any T ≤ T_max
 //! then allocates nothing. See [`Solver`] for the per-stage work and its cost.
 
+#![warn(missing_docs)]
+
 mod equilibrium;
 mod error;
 mod solver;

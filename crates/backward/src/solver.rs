@@ -37,6 +37,22 @@ impl Dims {
     pub fn d(&self, t: usize) -> usize {
         self.t_ini * (self.m() + self.outputs) + (t - 1) * self.m()
     }
+
+    /// The f64 elements a [`Solver`] of these sizes holds: N·d_max² for the P^i, the gains
+    /// m·Σ_t d_{t−1}, and O((p + m)·d_max) scratch. Computed without overflow, so that a caller
+    /// can refuse absurd sizes before [`Solver::new`] allocates them.
+    pub fn elements(&self) -> u128 {
+        let (m, p, n) = (
+            self.m() as u128,
+            self.outputs as u128,
+            self.inputs.len() as u128,
+        );
+        let d0 = self.t_ini as u128 * (m + p);
+        let t = self.t_max as u128;
+        let d_max = d0 + t * m;
+        let gains = m * (t * d0 + m * t * t.saturating_sub(1) / 2);
+        n * d_max * d_max + gains + (2 * (p + 2 * m) + n + 2 * m + 4) * (d_max + 1)
+    }
 }
 
 /// Settings of Algorithm 1, each with a documented default.
@@ -67,6 +83,7 @@ impl Default for SolverSettings {
 /// What a solve saw, besides the equilibrium itself.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SolveInfo {
+    /// T, the number of stages solved.
     pub horizon: usize,
     /// max_t κ₁(H̃_t).
     pub max_condition: f64,

@@ -220,3 +220,19 @@ pub fn decode_any(kind: &str, payload: &[u8]) -> Result<serde_json::Value, CliEr
         other => Err(CliError::input(format!("unknown result kind {other:?}"))),
     }
 }
+
+/// Refuses a solver larger than the memory budget before it is allocated.
+pub fn admit_solver(
+    dims: &ddgame_backward::Dims,
+    workers: usize,
+    data: &DataArgs,
+) -> Result<(), CliError> {
+    let asked = dims.elements().saturating_mul(workers as u128);
+    if asked > data.max_elements as u128 {
+        return Err(CliError::input(format!(
+            "horizon {}: Algorithm 1 would hold {asked} f64 elements ({} solver(s)), more than --max-elements {} allows",
+            dims.t_max, workers, data.max_elements
+        )));
+    }
+    Ok(())
+}

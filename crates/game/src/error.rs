@@ -6,23 +6,41 @@ pub enum GameError {
     /// The file is not JSON of the problem layout (`path` is the JSON path, e.g. `players[0].q`).
     #[error("{path}: {message} (line {line}, column {column})")]
     Syntax {
+        /// Where: a JSON path or a file path.
         path: String,
+        /// Line in the file (1-based).
         line: usize,
+        /// Column (1-based).
         column: usize,
+        /// What is wrong.
         message: String,
     },
     /// A field breaks a rule of the game definition.
     #[error("{field}: {message}")]
-    Invalid { field: String, message: String },
+    Invalid {
+        /// The field, e.g. `players[0].q`.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A file could not be read.
     #[error("{path}: {message}")]
-    Io { path: String, message: String },
+    Io {
+        /// Where: a JSON path or a file path.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A data file (CSV or .npy) is malformed; row and column are 1-based where known.
     #[error("{file}{}: {message}", location(.row, .column))]
     DataFile {
+        /// The file, as named in the problem file.
         file: String,
+        /// Row (1-based).
         row: Option<usize>,
+        /// Column (1-based).
         column: Option<usize>,
+        /// What is wrong.
         message: String,
     },
 }

@@ -14,6 +14,8 @@
 //! [`problem`] reads the JSON problem file of `interface.md` and validates it into a [`Game`];
 //! every rule broken is a [`GameError`] that names the field and what is wrong with it.
 
+#![warn(missing_docs)]
+
 mod error;
 mod matrix;
 pub mod problem;
@@ -83,7 +85,9 @@ pub struct Player {
 /// One offline trajectory: `u` is len × m, `y` is len × p (row k is time step k + 1).
 #[derive(Clone, Debug)]
 pub struct Trajectory {
+    /// Inputs, one row per time step (m columns, players in order).
     pub u: Mat<f64>,
+    /// Outputs, one row per time step (p columns).
     pub y: Mat<f64>,
 }
 
@@ -102,7 +106,9 @@ impl Trajectory {
 /// The initial window: T_ini rows of inputs and outputs, oldest first (u_{−T_ini+1} … u_0).
 #[derive(Clone, Debug)]
 pub struct InitialWindow {
+    /// Inputs, one row per time step (m columns, players in order).
     pub u: Mat<f64>,
+    /// Outputs, one row per time step (p columns).
     pub y: Mat<f64>,
 }
 
@@ -126,9 +132,11 @@ impl InitialWindow {
 pub struct Game {
     /// T_ini ≥ 1: the length of the initial window.
     pub t_ini: usize,
+    /// The N players, in order.
     pub players: Vec<Player>,
     /// The offline trajectories w^1 … w^S.
     pub data: Vec<Trajectory>,
+    /// The initial window (u_ini, y_ini).
     pub initial: InitialWindow,
     /// The true system, when it is known (for `known`, comparisons and `simulate`).
     pub system: Option<System>,
@@ -185,6 +193,7 @@ impl Game {
 /// Borrowed view of the players' costs (what `backward` and `oracle` need besides dynamics).
 #[derive(Clone, Copy, Debug)]
 pub struct Costs<'a> {
+    /// The players, in order.
     pub players: &'a [Player],
 }
 

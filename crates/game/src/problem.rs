@@ -14,11 +14,16 @@ use crate::{source, Game, GameError, InitialWindow, Player, Reference, System, T
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemFile {
+    /// T_ini.
     pub t_ini: usize,
+    /// The players, in order.
     pub players: Vec<PlayerSpec>,
+    /// The offline trajectories.
     pub data: Vec<DataSpec>,
+    /// u_ini, y_ini.
     pub initial: WindowSpec,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The known system, when given.
     pub system: Option<SystemSpec>,
 }
 
@@ -27,11 +32,17 @@ pub struct ProblemFile {
 #[serde(deny_unknown_fields)]
 pub struct PlayerSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Label in reports (default `player i`).
     pub name: Option<String>,
+    /// m_i.
     pub inputs: usize,
+    /// Q^i (p × p).
     pub q: Rows,
+    /// R^{ij} for j = 1..N.
     pub r: Vec<Rows>,
+    /// δ_i.
     pub discount: f64,
+    /// l^i.
     pub reference: ReferenceSpec,
 }
 
@@ -39,7 +50,9 @@ pub struct PlayerSpec {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum ReferenceSpec {
+    /// One p-vector for every stage.
     Constant(Vec<f64>),
+    /// One p-vector per stage t = 1, 2, ….
     PerStage(Rows),
 }
 
@@ -47,7 +60,9 @@ pub enum ReferenceSpec {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum MatrixSpec {
+    /// A list of rows.
     Inline(Rows),
+    /// A CSV/text or `.npy` file, relative to the problem file.
     File(String),
 }
 
@@ -55,7 +70,9 @@ pub enum MatrixSpec {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum ColumnsSpec {
+    /// Columns start..end (0-based, end excluded).
     Range([usize; 2]),
+    /// Columns by header name.
     Names(Vec<String>),
 }
 
@@ -64,14 +81,19 @@ pub enum ColumnsSpec {
 #[serde(deny_unknown_fields)]
 pub struct DataSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Inputs (len × m), inline or a file.
     pub u: Option<MatrixSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Outputs (len × p), inline or a file.
     pub y: Option<MatrixSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// One file holding both, with column selections.
     pub file: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The input columns of `file`.
     pub u_columns: Option<ColumnsSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The output columns of `file`.
     pub y_columns: Option<ColumnsSpec>,
 }
 
@@ -79,7 +101,9 @@ pub struct DataSpec {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindowSpec {
+    /// u_{−T_ini+1} … u_0, one row each.
     pub u: Rows,
+    /// y_{−T_ini+1} … y_0, one row each.
     pub y: Rows,
 }
 
@@ -87,11 +111,16 @@ pub struct WindowSpec {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SystemSpec {
+    /// A (n × n).
     pub a: Rows,
+    /// B (n × m).
     pub b: Rows,
+    /// C (p × n).
     pub c: Rows,
+    /// D (p × m).
     pub d: Rows,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// x_1, the state at stage 1 matched with `initial`.
     pub x1: Option<Vec<f64>>,
 }
 

@@ -6,9 +6,13 @@ use rand::{Rng, SeedableRng};
 /// A known linear system and the state x_1 matched with the initial window.
 #[derive(Clone, Debug)]
 pub struct System {
+    /// A (n × n).
     pub a: Mat<f64>,
+    /// B (n × m).
     pub b: Mat<f64>,
+    /// C (p × n).
     pub c: Mat<f64>,
+    /// D (p × m).
     pub d: Mat<f64>,
     /// x_1, the state at stage 1 (matched with the initial window), when given.
     pub x1: Option<Col<f64>>,

@@ -14,7 +14,10 @@ pub fn columns(data: &[Trajectory], depth: usize) -> usize {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RowLayout {
     /// col(U_p, Y_p, U_f, Y_f) for a split at T_ini: the predictor layout (paper, §3).
-    PastFuture { t_ini: usize },
+    PastFuture {
+        /// T_ini.
+        t_ini: usize,
+    },
 }
 
 /// H_Lᵀ of the mosaic of `data`, columns in `layout` order (rows of H_L become columns).

@@ -6,38 +6,65 @@ pub enum HankelError {
     /// Fewer Hankel columns than the rank Assumption 1 needs at this depth.
     #[error("not enough data at L = {depth}: H_L has {columns} columns but rank mL + n = {needed} is needed ({} more columns)", .needed - .columns)]
     NotEnoughData {
+        /// L, the depth of the Hankel matrix.
         depth: usize,
+        /// Columns the data give at this depth.
         columns: usize,
+        /// Columns (rank) needed at this depth.
         needed: usize,
     },
     /// Enough columns, but the inputs do not excite the system: the rank falls short.
     #[error("data are not exciting enough at L = {depth}: rank {rank} < mL + n = {expected}")]
     NotExciting {
+        /// L, the depth of the Hankel matrix.
         depth: usize,
+        /// The numerical rank found.
         rank: usize,
+        /// The rank expected, mL + n.
         expected: usize,
     },
     /// rank H_L − mL kept growing until the data ran out: the order cannot be read off.
     #[error("the order cannot be determined: rank H_L − mL grew at every depth up to L = {depth} ({detail}); noisy data need a looser rank tolerance")]
-    OrderUndetermined { depth: usize, detail: String },
+    OrderUndetermined {
+        /// L, the depth of the Hankel matrix.
+        depth: usize,
+        /// The ranks that showed it.
+        detail: String,
+    },
     /// The initial window is shorter than the lag (Assumption 1, part 1).
     #[error("t_ini = {t_ini} is less than the lag {lag}: the initial window does not determine the state (Assumption 1)")]
-    TIniBelowLag { t_ini: usize, lag: usize },
+    TIniBelowLag {
+        /// T_ini.
+        t_ini: usize,
+        /// The lag of the data.
+        lag: usize,
+    },
     /// The horizon asks for deeper data matrices than the data support.
     #[error("horizon {horizon} exceeds what the data support: t_limit = {t_limit}")]
-    HorizonBeyondLimit { horizon: usize, t_limit: usize },
+    HorizonBeyondLimit {
+        /// The horizon T.
+        horizon: usize,
+        /// T_limit, the longest horizon the data support.
+        t_limit: usize,
+    },
     /// A size beyond the memory budget.
     #[error("{what}: {asked} elements asked, at most {allowed} allowed")]
     Budget {
+        /// What bounds the horizon.
         what: String,
+        /// Elements asked for.
         asked: u128,
+        /// Elements allowed.
         allowed: u128,
     },
     /// A pivot of the future-input block is too small: those inputs are not independent.
     #[error("future inputs are not independent of the past at stage t = {stage}: pivot {pivot:.3e} ≤ threshold {threshold:.3e}")]
     DependentInputs {
+        /// The stage t (1-based).
         stage: usize,
+        /// The pivot found.
         pivot: f64,
+        /// The threshold it was judged by.
         threshold: f64,
     },
     /// An argument out of range (names it).

@@ -11,6 +11,8 @@
 //! * [`Predictors`]: every G_t, t = 1..T_max, from one thin QR of the deepest data matrix
 //!   (design notes §1), with the rank cut of the initial block stated in [`PredictorInfo`].
 
+#![warn(missing_docs)]
+
 mod data;
 mod error;
 mod predict;

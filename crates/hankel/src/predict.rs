@@ -53,7 +53,9 @@ pub struct PredictorInfo {
 pub struct InitialCheck {
     /// ‖z − Π z‖ / ‖z‖ for z = col(u_ini, y_ini), Π the orthogonal projector onto B_{T_ini}.
     pub residual: f64,
+    /// The largest residual accepted.
     pub tolerance: f64,
+    /// residual ≤ tolerance.
     pub consistent: bool,
 }
 

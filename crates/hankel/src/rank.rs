@@ -53,11 +53,15 @@ impl RankOptions {
 pub struct DepthRank {
     /// L, the number of block rows.
     pub depth: usize,
+    /// (m + p)L.
     pub rows: usize,
+    /// Columns of the mosaic at this depth.
     pub columns: usize,
+    /// The numerical rank.
     pub rank: usize,
     /// mL + n, once n is known.
     pub expected: Option<usize>,
+    /// The singular values at the cut and the threshold.
     pub info: RankInfo,
     /// All singular values of H_L, non-increasing.
     pub singular_values: Vec<f64>,
@@ -326,8 +330,11 @@ pub(crate) fn scale_warning(data: &[Trajectory]) -> Option<String> {
 /// Order and lag only: the cheap part of [`RankReport::analyze`] (lag + 1 small SVDs).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OrderLag {
+    /// n.
     pub order: usize,
+    /// The lag.
     pub lag: usize,
+    /// The depths probed.
     pub probes: Vec<DepthRank>,
 }
 

@@ -8,7 +8,9 @@ pub enum HorizonError {
     /// Algorithm 1 failed for one horizon.
     #[error("horizon T = {horizon}: {source}")]
     Backward {
+        /// The horizon T.
         horizon: usize,
+        /// The error of Algorithm 1.
         source: BackwardError,
     },
     /// The window recursion failed.

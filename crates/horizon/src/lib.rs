@@ -15,6 +15,8 @@
 //! * [`play`] and [`RecedingHorizon`]: individual horizons per player (Theorem 4), simulated on
 //!   the data-driven one-step predictor, or stepped one action at a time inside a user's loop.
 
+#![warn(missing_docs)]
+
 mod closed_loop;
 mod error;
 mod gains;

@@ -13,20 +13,28 @@ use crate::HorizonError;
 /// Inputs and outputs of a closed loop, one row per step.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Trajectory {
+    /// u_1 … u_M, one row each.
     pub u: Rows,
+    /// y_1 … y_M, one row each.
     pub y: Rows,
 }
 
 /// The result of [`play`] (interface.md names first).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Play {
+    /// T_i per player.
     pub horizons: Vec<usize>,
+    /// J̃^i per player (`null` when not finite).
     pub closed_loop_cost: Vec<Option<f64>>,
+    /// The inputs and outputs played.
     pub trajectory: Trajectory,
     /// The gains played: player i's rows are K^i_1(T_i), L^i_1(T_i).
     pub k: Rows,
+    /// The constant part played.
     pub l: Vec<f64>,
+    /// Spectral radius of the closed loop on B_{T_ini}.
     pub spectral_radius: f64,
+    /// True when that radius is ≥ 1.
     pub divergent: bool,
 }
 

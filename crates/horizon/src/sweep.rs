@@ -26,6 +26,7 @@ pub enum Method {
 /// Settings of a sweep, each with a documented default.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SweepOptions {
+    /// How the gains were computed.
     pub method: Method,
     /// Largest horizon swept (≤ T_limit).
     pub t_max: usize,
@@ -53,6 +54,7 @@ impl SweepOptions {
 /// One horizon of the sweep (interface.md names first).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct HorizonResult {
+    /// T.
     pub horizon: usize,
     /// K_1(T) (m × T_ini(m + p)), all players stacked.
     pub k1: Rows,
@@ -60,7 +62,9 @@ pub struct HorizonResult {
     pub l1: Vec<f64>,
     /// J̃^i(T) per player (`null` when not finite).
     pub closed_loop_cost: Vec<Option<f64>>,
+    /// Spectral radius of the closed loop on B_{T_ini}.
     pub spectral_radius: f64,
+    /// True when that radius is ≥ 1.
     pub divergent: bool,
     /// max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ (`null` at the last horizon).
     pub change: Option<f64>,
@@ -69,6 +73,7 @@ pub struct HorizonResult {
 /// A whole sweep.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Sweep {
+    /// T = 1..T_max.
     pub horizons: Vec<HorizonResult>,
     /// The first T with max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ ≤ ε, or `null`.
     pub selected_horizon: Option<usize>,
@@ -76,8 +81,11 @@ pub struct Sweep {
     /// It differs from `selected_horizon` when the change dips below ε and rises again: a
     /// spurious early stop of Algorithm 2, which the message then points out.
     pub settled_horizon: Option<usize>,
+    /// How the gains were computed.
     pub method: Method,
+    /// ε of the convergence test.
     pub tol: f64,
+    /// M, the closed-loop steps.
     pub steps: usize,
     /// A sentence on the outcome: where it converged, or that it did not.
     pub message: String,

@@ -8,12 +8,19 @@ use faer::{Col, ColRef, Mat, MatRef};
 /// G_1 = [G_z, G_u] the data-driven one-step predictor.
 #[derive(Clone, Debug)]
 pub struct WindowDynamics {
+    /// T_ini.
     pub t_ini: usize,
+    /// m.
     pub m: usize,
+    /// p.
     pub p: usize,
+    /// F (d_0 × d_0).
     pub f: Mat<f64>,
+    /// E (d_0 × m).
     pub e: Mat<f64>,
+    /// G_z (p × d_0).
     pub g_z: Mat<f64>,
+    /// G_u (p × m).
     pub g_u: Mat<f64>,
     /// Orthonormal basis U of B_{T_ini}; Π = U Uᵀ.
     pub basis: Mat<f64>,

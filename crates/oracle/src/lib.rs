@@ -18,6 +18,8 @@
 //! all-horizons-at-once recursion. [`Recursion`] is the allocation-free stepping core;
 //! [`finite_horizon`] and [`infinite_horizon`] are the owned-result entry points.
 
+#![warn(missing_docs)]
+
 mod recursion;
 
 pub use recursion::{

@@ -16,18 +16,29 @@ pub enum OracleError {
     /// H̄_t is singular or too ill-conditioned (condition number κ₁ above the limit).
     #[error("H̄ is singular or near-singular {at}: condition number κ₁ ≈ {condition:.3e} exceeds {limit:.1e}")]
     Singular {
+        /// Where in the recursion.
         at: String,
+        /// The condition number estimate κ₁.
         condition: f64,
+        /// The largest condition number accepted.
         limit: f64,
     },
     /// A player's stage problem is not convex in their own input ((H̄)_{u^i,u^i} not positive definite).
     #[error("players[{player}]'s problem {at} is not convex in their own input: the stationary point is no equilibrium")]
-    NotConvex { at: String, player: usize },
+    NotConvex {
+        /// Where in the recursion.
+        at: String,
+        /// The player (0-based index into `players`).
+        player: usize,
+    },
     /// The infinite-horizon iteration did not settle.
     #[error("the finite-horizon gains did not settle within {iterations} iterations (last change {change:.3e} > tolerance {tol:.1e})")]
     NotConverged {
+        /// Iterations taken.
         iterations: usize,
+        /// The last relative change.
         change: f64,
+        /// The tolerance.
         tol: f64,
     },
     /// The recursion produced non-finite values (the game has no finite value).
@@ -39,8 +50,11 @@ pub enum OracleError {
     /// A per-stage reference shorter than the horizon.
     #[error("players[{player}].reference has {stages} stages but the horizon is {horizon}")]
     ReferenceTooShort {
+        /// The player (0-based index into `players`).
         player: usize,
+        /// The number of stages the reference covers.
         stages: usize,
+        /// The horizon T.
         horizon: usize,
     },
     /// Sizes that do not fit together, or a missing x1.
@@ -51,9 +65,13 @@ pub enum OracleError {
 /// Borrowed (A, B, C, D): the true system, or the window dynamics of `horizon`.
 #[derive(Clone, Copy, Debug)]
 pub struct Dynamics<'a> {
+    /// A (n × n).
     pub a: MatRef<'a, f64>,
+    /// B (n × m).
     pub b: MatRef<'a, f64>,
+    /// C (p × n).
     pub c: MatRef<'a, f64>,
+    /// D (p × m).
     pub d: MatRef<'a, f64>,
 }
 
@@ -490,16 +508,20 @@ impl Recursion {
 /// One stage of the known-dynamics equilibrium: u_t = K̄_t x_t + L̄_t.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct KnownStage {
+    /// t (1-based).
     pub stage: usize,
     /// K̄_t, m × n.
     pub k: Rows,
+    /// L̄ (m entries).
     pub l: Vec<f64>,
 }
 
 /// The finite-horizon known-dynamics equilibrium.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct KnownFinite {
+    /// T.
     pub horizon: usize,
+    /// K̄_t, L̄_t for t = 1..T.
     pub stages: Vec<KnownStage>,
     /// J^i(x_1) per player, when x_1 is known.
     pub cost: Option<Vec<f64>>,
@@ -510,6 +532,7 @@ pub struct KnownFinite {
 pub struct KnownInfinite {
     /// K̄ (m × n).
     pub k: Rows,
+    /// L̄ (m entries).
     pub l: Vec<f64>,
     /// J^i(x_1), when x_1 is known.
     pub cost: Option<Vec<f64>>,

@@ -90,6 +90,8 @@
 //! assert!((a_pinv[(0, 0)] - 1.0 / 25.0).abs() < 1e-15);
 //! ```
 
+#![warn(missing_docs)]
+
 use faer::diag::DiagMut;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::matmul::matmul;

@@ -45,14 +45,15 @@ pub fn run(a: SolveArgs) -> Result<(), CliError> {
     let game = load(&a.file)?;
     super::positive("--max-condition", a.max_condition)?;
     let opts = a.data.rank_options()?;
-    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, a.horizon, &opts)?;
-    let (z0, residual) = initial_window(&game, &pred, &a.data)?;
     let dims = Dims {
         inputs: game.players.iter().map(|p| p.inputs).collect(),
         outputs: game.p(),
         t_ini: game.t_ini,
         t_max: a.horizon,
     };
+    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, a.horizon, &opts)?;
+    let (z0, residual) = initial_window(&game, &pred, &a.data)?;
+    super::admit_solver(&dims, 1, &a.data)?;
     let settings = SolverSettings {
         max_condition: a.max_condition,
         ..Default::default()

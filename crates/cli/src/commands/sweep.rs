@@ -78,6 +78,15 @@ pub fn compute(game: &Game, a: &SweepArgs, quiet: bool) -> Result<SweepDoc, CliE
     }
     let opts = a.data.rank_options()?;
     let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, a.t_max, &opts)?;
+    if a.method == MethodArg::Backward {
+        let dims = ddgame_backward::Dims {
+            inputs: game.players.iter().map(|p| p.inputs).collect(),
+            outputs: game.p(),
+            t_ini: game.t_ini,
+            t_max: a.t_max,
+        };
+        super::admit_solver(&dims, rayon::current_num_threads(), &a.data)?;
+    }
     let (z0, residual) = initial_window(game, &pred, &a.data)?;
     let method = match a.method {
         MethodArg::Window => Method::Window,
