@@ -11,21 +11,22 @@ use serde::Serialize;
 use crate::error::{CliError, ErrorFormat};
 use crate::output::{emit, Format};
 
-mod check;
-mod known;
-mod play;
-mod plots;
-mod report;
-mod show;
-mod simulate;
-mod solve;
-mod sweep;
+pub mod check;
+pub mod known;
+pub mod play;
+pub mod plots;
+pub mod report;
+pub mod show;
+pub mod simulate;
+pub mod solve;
+pub mod sweep;
 
 /// Feedback Nash equilibria of LQ games with unknown dynamics, from offline input/output data.
 #[derive(Parser, Debug)]
 #[command(name = "ddgame", version, about, long_about = None)]
 pub struct Cli {
     #[command(subcommand)]
+    /// The subcommand.
     pub command: Command,
     /// Print nothing but the result (and errors).
     #[arg(long, global = true)]
@@ -37,12 +38,16 @@ pub struct Cli {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+/// How errors are printed (`--error-format`).
 pub enum ErrorFormatArg {
+    /// One line of text.
     Text,
+    /// A JSON document.
     Json,
 }
 
 impl Cli {
+    /// JSON errors when asked for, or when the command's result format is JSON.
     pub fn error_format(&self) -> ErrorFormat {
         let json_output = match &self.command {
             Command::Check(a) => a.out.format == Some(Format::Json),
@@ -61,6 +66,7 @@ impl Cli {
 }
 
 #[derive(Subcommand, Debug)]
+/// The subcommands.
 pub enum Command {
     /// Rank diagnostics of the data (order, lag, t_limit) and the consistency of the initial data.
     Check(check::CheckArgs),
@@ -80,6 +86,7 @@ pub enum Command {
     Show(show::ShowArgs),
 }
 
+/// Runs the command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Check(a) => check::run(a, cli.quiet),
@@ -105,6 +112,7 @@ pub struct OutputArgs {
 }
 
 impl OutputArgs {
+    /// Writes `value` where and how these arguments say.
     pub fn emit<T: Serialize>(&self, kind: &str, value: &T) -> Result<(), CliError> {
         emit(
             kind,
@@ -136,6 +144,7 @@ pub struct DataArgs {
 }
 
 impl DataArgs {
+    /// The rank options these arguments ask for, validated.
     pub fn rank_options(&self) -> Result<RankOptions, CliError> {
         let tol = match (self.rank_tol, self.rank_abs_tol) {
             (Some(r), _) => {
@@ -165,6 +174,7 @@ impl DataArgs {
     }
 }
 
+/// Checks that argument `name` is a finite number > 0.
 pub fn positive(name: &str, v: f64) -> Result<(), CliError> {
     if v.is_finite() && v > 0.0 {
         Ok(())

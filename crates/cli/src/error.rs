@@ -10,7 +10,9 @@ use serde::Serialize;
 /// How errors are printed on stderr.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ErrorFormat {
+    /// One line of text.
     Text,
+    /// A JSON document.
     Json,
 }
 
@@ -19,6 +21,7 @@ pub enum ErrorFormat {
 pub struct CliError {
     /// "input" (exit 2) or "numerical" (exit 1).
     pub kind: &'static str,
+    /// What went wrong.
     pub message: String,
 }
 
@@ -51,6 +54,7 @@ impl CliError {
         }
     }
 
+    /// 2 for bad input, 1 for numerical failure.
     pub fn exit_code(&self) -> u8 {
         if self.kind == "numerical" {
             1

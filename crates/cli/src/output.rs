@@ -11,7 +11,9 @@ use crate::error::CliError;
 /// Result file formats.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Format {
+    /// A JSON document.
     Json,
+    /// Binary, decoded with a size limit (`ddgame show` prints it).
     Bincode,
 }
 

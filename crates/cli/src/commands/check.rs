@@ -11,10 +11,12 @@ use super::{load, DataArgs, OutputArgs};
 use crate::error::CliError;
 
 #[derive(Args, Debug)]
+/// Arguments of `check`.
 pub struct CheckArgs {
     /// The problem file.
     pub file: PathBuf,
     #[command(flatten)]
+    /// How the data are judged.
     pub data: DataArgs,
     /// Deepest L probed for t_limit.
     #[arg(long, value_name = "L")]
@@ -23,42 +25,67 @@ pub struct CheckArgs {
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
     #[command(flatten)]
+    /// Where the result goes.
     pub out: OutputArgs,
 }
 
 /// One probed depth, as printed.
 #[derive(Serialize, serde::Deserialize, Debug, Clone, PartialEq)]
 pub struct ProbeDoc {
+    /// L.
     pub depth: usize,
+    /// (m + p)L.
     pub rows: usize,
+    /// Columns of the mosaic H_L.
     pub columns: usize,
+    /// Numerical rank of H_L.
     pub rank: usize,
+    /// mL + n.
     pub expected_rank: Option<usize>,
+    /// Singular values at or below this count as zero.
     pub threshold: f64,
+    /// σ_1.
     pub sigma_max: f64,
+    /// σ_r.
     pub sigma_last_kept: Option<f64>,
+    /// σ_{r+1}.
     pub sigma_first_dropped: Option<f64>,
+    /// σ_r / σ_{r+1}.
     pub gap_ratio: Option<f64>,
 }
 
 /// The `check` document (interface.md names first).
 #[derive(Serialize, serde::Deserialize, Debug, Clone, PartialEq)]
 pub struct CheckDoc {
+    /// n, the state dimension the data show.
     pub order: usize,
+    /// The smallest L with rank H_L − mL = n.
     pub lag: usize,
+    /// The longest horizon the data support.
     pub t_limit: usize,
+    /// Whether col(u_ini, y_ini) lies on the behavior of the data.
     pub initial_consistent: bool,
+    /// Its relative distance from the behavior.
     pub initial_residual: f64,
+    /// The largest distance accepted.
     pub initial_tolerance: f64,
+    /// T_ini.
     pub t_ini: usize,
+    /// T_ini ≥ lag (Assumption 1).
     pub t_ini_sufficient: bool,
+    /// True when the search hit the memory or depth cap (t_limit is then a lower bound).
     pub t_limit_capped: bool,
+    /// Why the next depth fails.
     pub limit_reason: String,
+    /// The rank tolerance used.
     pub rank_tolerance: ddgame_hankel::Tolerance,
+    /// Every depth probed.
     pub probes: Vec<ProbeDoc>,
+    /// Things worth a look.
     pub warnings: Vec<String>,
 }
 
+/// Runs `check`.
 pub fn run(a: CheckArgs, quiet: bool) -> Result<(), CliError> {
     let game = load(&a.file)?;
     let (doc, report) = compute(&game, &a.data, a.l_max)?;

@@ -9,6 +9,7 @@ use super::{load, OutputArgs};
 use crate::error::CliError;
 
 #[derive(Args, Debug)]
+/// Arguments of `known`.
 pub struct KnownArgs {
     /// The problem file (needs `system`).
     pub file: PathBuf,
@@ -32,9 +33,11 @@ pub struct KnownArgs {
     #[arg(long, default_value_t = 1_000_000)]
     pub max_horizon: usize,
     #[command(flatten)]
+    /// Where the result goes.
     pub out: OutputArgs,
 }
 
+/// Runs `known`.
 pub fn run(a: KnownArgs) -> Result<(), CliError> {
     let game = load(&a.file)?;
     let sys = game

@@ -10,6 +10,7 @@ use super::{initial_window, load, DataArgs, OutputArgs};
 use crate::error::CliError;
 
 #[derive(Args, Debug)]
+/// Arguments of `play`.
 pub struct PlayArgs {
     /// The problem file.
     pub file: PathBuf,
@@ -26,11 +27,14 @@ pub struct PlayArgs {
     #[arg(long, default_value_t = 1e12)]
     pub max_condition: f64,
     #[command(flatten)]
+    /// How the data are judged.
     pub data: DataArgs,
     #[command(flatten)]
+    /// Where the result goes.
     pub out: OutputArgs,
 }
 
+/// Runs `play`.
 pub fn run(a: PlayArgs) -> Result<(), CliError> {
     let game = load(&a.file)?;
     if a.horizons.len() != game.n_players() {

@@ -7,11 +7,12 @@ use clap::Args;
 use serde::{Deserialize, Serialize};
 
 use super::check::{self, CheckDoc};
-use super::sweep::{self, MethodArg, SweepArgs, SweepDoc};
-use super::{load, DataArgs, OutputArgs};
+use super::sweep::{self, SweepDoc, SweepSettings};
+use super::{load, DataArgs};
 use crate::error::CliError;
 
 #[derive(Args, Debug)]
+/// Arguments of `report`.
 pub struct ReportArgs {
     /// The problem file.
     pub file: PathBuf,
@@ -21,45 +22,28 @@ pub struct ReportArgs {
     /// Folder for report.json and the figures (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out_dir: PathBuf,
-    /// How K_1(T), L_1(T) are computed.
-    #[arg(long, value_enum, default_value = "window")]
-    pub method: MethodArg,
-    /// ε of the convergence test.
-    #[arg(long, default_value_t = 0.01)]
-    pub tol: f64,
-    /// M, the closed-loop steps per horizon.
-    #[arg(long, default_value_t = 1000)]
-    pub steps: usize,
     #[command(flatten)]
+    /// How the sweep runs.
+    pub settings: SweepSettings,
+    #[command(flatten)]
+    /// How the data are judged.
     pub data: DataArgs,
 }
 
 /// report.json: the check and the sweep together.
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 pub struct ReportDoc {
+    /// What `check` prints.
     pub check: CheckDoc,
+    /// What `sweep` prints.
     pub sweep: SweepDoc,
 }
 
+/// Runs `report`.
 pub fn run(a: ReportArgs, quiet: bool) -> Result<(), CliError> {
     let game = load(&a.file)?;
     let (check_doc, rank) = check::compute(&game, &a.data, None)?;
-    let sweep_args = SweepArgs {
-        file: a.file.clone(),
-        t_max: a.t_max,
-        method: a.method,
-        tol: a.tol,
-        steps: a.steps,
-        max_steps: usize::MAX,
-        max_condition: 1e12,
-        plot: None,
-        data: a.data.clone(),
-        out: OutputArgs {
-            output: None,
-            format: None,
-        },
-    };
-    let sweep_doc = sweep::compute(&game, &sweep_args, quiet)?;
+    let sweep_doc = sweep::compute(&game, a.t_max, &a.settings, &a.data, quiet)?;
     std::fs::create_dir_all(&a.out_dir)
         .map_err(|e| CliError::input(format!("--out-dir {}: {e}", a.out_dir.display())))?;
     let mut written = super::plots::sweep_figures(&a.out_dir, &game, &sweep_doc)?;

@@ -8,6 +8,7 @@ use crate::error::CliError;
 use crate::output::bincode_kind;
 
 #[derive(Args, Debug)]
+/// Arguments of `show`.
 pub struct ShowArgs {
     /// A result written with `--format bincode`.
     pub file: PathBuf,
@@ -16,6 +17,7 @@ pub struct ShowArgs {
 /// Largest result file read.
 const MAX_BYTES: u64 = 1 << 30;
 
+/// Runs `show`.
 pub fn run(a: ShowArgs) -> Result<(), CliError> {
     let name = a.file.display().to_string();
     let len = std::fs::metadata(&a.file)

@@ -11,6 +11,7 @@ use super::OutputArgs;
 use crate::error::CliError;
 
 #[derive(Args, Debug)]
+/// Arguments of `simulate`.
 pub struct SimulateArgs {
     /// A problem file with `system` (its data and initial data are replaced).
     pub file: PathBuf,
@@ -33,9 +34,11 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 10_000_000)]
     pub max_samples: usize,
     #[command(flatten)]
+    /// Where the result goes.
     pub out: OutputArgs,
 }
 
+/// Runs `simulate`.
 pub fn run(a: SimulateArgs) -> Result<(), CliError> {
     let mut file = ProblemFile::read(&a.file)?;
     let spec = file

@@ -11,6 +11,7 @@ use super::{initial_window, load, DataArgs, OutputArgs};
 use crate::error::CliError;
 
 #[derive(Args, Debug)]
+/// Arguments of `solve`.
 pub struct SolveArgs {
     /// The problem file.
     pub file: PathBuf,
@@ -24,23 +25,31 @@ pub struct SolveArgs {
     #[arg(long)]
     pub with_value: bool,
     #[command(flatten)]
+    /// How the data are judged.
     pub data: DataArgs,
     #[command(flatten)]
+    /// Where the result goes.
     pub out: OutputArgs,
 }
 
 /// The `solve` document.
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 pub struct SolveDoc {
+    /// T.
     pub horizon: usize,
+    /// K_t, L_t for t = 1..T.
     pub stages: Vec<StageGains>,
+    /// J^{i*} per player at the initial data.
     pub cost: Vec<f64>,
+    /// The largest κ₁(H̃_t) met.
     pub max_condition: f64,
+    /// Its relative distance from the behavior.
     pub initial_residual: f64,
     /// P^i_1, S^i_1, w^i_1 with --with-value (null otherwise; kept so bincode stays positional).
     pub value: Option<Vec<ddgame_backward::PlayerValue>>,
 }
 
+/// Runs `solve`.
 pub fn run(a: SolveArgs) -> Result<(), CliError> {
     let game = load(&a.file)?;
     super::positive("--max-condition", a.max_condition)?;

@@ -14,12 +14,30 @@ use super::{initial_window, load, DataArgs, OutputArgs};
 use crate::error::CliError;
 
 #[derive(Args, Debug)]
+/// Arguments of `sweep`.
 pub struct SweepArgs {
     /// The problem file.
     pub file: PathBuf,
     /// Largest horizon swept (at most t_limit).
     #[arg(long)]
     pub t_max: usize,
+    #[command(flatten)]
+    /// How the sweep runs.
+    pub settings: SweepSettings,
+    /// Write Figure 1 (gains against T) and Figure 2 (costs against T) as SVG and PNG here.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    #[command(flatten)]
+    /// How the data are judged.
+    pub data: DataArgs,
+    #[command(flatten)]
+    /// Where the result goes.
+    pub out: OutputArgs,
+}
+
+#[derive(Args, Debug, Clone)]
+/// How a sweep runs: shared by `sweep` and `report`.
+pub struct SweepSettings {
     /// How K_1(T), L_1(T) are computed: the one-pass window recursion or Algorithm 1 per horizon.
     #[arg(long, value_enum, default_value = "window")]
     pub method: MethodArg,
@@ -35,39 +53,48 @@ pub struct SweepArgs {
     /// H̃_t counts as singular above this condition number κ₁.
     #[arg(long, default_value_t = 1e12)]
     pub max_condition: f64,
-    /// Write Figure 1 (gains against T) and Figure 2 (costs against T) as SVG and PNG here.
-    #[arg(long, value_name = "DIR")]
-    pub plot: Option<PathBuf>,
-    #[command(flatten)]
-    pub data: DataArgs,
-    #[command(flatten)]
-    pub out: OutputArgs,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+/// `--method`.
 pub enum MethodArg {
+    /// The one-pass window recursion.
     Window,
+    /// Algorithm 1 per horizon.
     Backward,
 }
 
 /// The `sweep` document (interface.md names first).
 #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
 pub struct SweepDoc {
+    /// T = 1..t-max.
     pub horizons: Vec<HorizonResult>,
+    /// Algorithm 2's stop.
     pub selected_horizon: Option<usize>,
     /// The first T from which the change stays ≤ ε within the sweep.
     pub settled_horizon: Option<usize>,
     /// J^i(x1) of the infinite-horizon known game, when the file gives the system and x1.
     pub known_cost: Option<Vec<f64>>,
+    /// How the gains were computed.
     pub method: Method,
+    /// ε.
     pub tol: f64,
+    /// M.
     pub steps: usize,
+    /// The outcome in words.
     pub message: String,
+    /// Its relative distance from the behavior.
     pub initial_residual: f64,
 }
 
 /// Runs the sweep of `a` on `game`; shared with `report`.
-pub fn compute(game: &Game, a: &SweepArgs, quiet: bool) -> Result<SweepDoc, CliError> {
+pub fn compute(
+    game: &Game,
+    t_max: usize,
+    a: &SweepSettings,
+    data: &DataArgs,
+    quiet: bool,
+) -> Result<SweepDoc, CliError> {
     super::positive("--tol", a.tol)?;
     super::positive("--max-condition", a.max_condition)?;
     if a.steps == 0 || a.steps > a.max_steps {
@@ -76,32 +103,32 @@ pub fn compute(game: &Game, a: &SweepArgs, quiet: bool) -> Result<SweepDoc, CliE
             a.steps, a.max_steps
         )));
     }
-    let opts = a.data.rank_options()?;
-    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, a.t_max, &opts)?;
+    let opts = data.rank_options()?;
+    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, t_max, &opts)?;
     if a.method == MethodArg::Backward {
         let dims = ddgame_backward::Dims {
             inputs: game.players.iter().map(|p| p.inputs).collect(),
             outputs: game.p(),
             t_ini: game.t_ini,
-            t_max: a.t_max,
+            t_max,
         };
-        super::admit_solver(&dims, rayon::current_num_threads(), &a.data)?;
+        super::admit_solver(&dims, rayon::current_num_threads(), data)?;
     }
-    let (z0, residual) = initial_window(game, &pred, &a.data)?;
+    let (z0, residual) = initial_window(game, &pred, data)?;
     let method = match a.method {
         MethodArg::Window => Method::Window,
         MethodArg::Backward => Method::Backward,
     };
     let sopts = SweepOptions {
         method,
-        t_max: a.t_max,
+        t_max,
         tol: a.tol,
         steps: a.steps,
         max_condition: a.max_condition,
     };
     let bar =
         (method == Method::Backward && !quiet && std::io::stderr().is_terminal()).then(|| {
-            let pb = indicatif::ProgressBar::new(a.t_max as u64);
+            let pb = indicatif::ProgressBar::new(t_max as u64);
             pb.set_style(
                 indicatif::ProgressStyle::with_template(
                     "solving horizons {bar:40} {pos}/{len} [{elapsed_precise}, eta {eta}]",
@@ -149,6 +176,7 @@ pub fn known_cost(game: &Game) -> Result<Option<Vec<f64>>, CliError> {
     Ok(r.cost)
 }
 
+/// Exit status 1 for numerical failures of a sweep, 2 for bad input.
 pub fn horizon_error(e: ddgame_horizon::HorizonError) -> CliError {
     use ddgame_horizon::HorizonError as H;
     match e {
@@ -163,9 +191,10 @@ pub fn horizon_error(e: ddgame_horizon::HorizonError) -> CliError {
     }
 }
 
+/// Runs `sweep`.
 pub fn run(a: SweepArgs, quiet: bool) -> Result<(), CliError> {
     let game = load(&a.file)?;
-    let doc = compute(&game, &a, quiet)?;
+    let doc = compute(&game, a.t_max, &a.settings, &a.data, quiet)?;
     if let Some(dir) = &a.plot {
         super::plots::sweep_figures(dir, &game, &doc)?;
     }
