@@ -23,13 +23,33 @@ pub enum HankelError {
         /// The rank expected, mL + n.
         expected: usize,
     },
-    /// rank H_L − mL kept growing until the data ran out: the order cannot be read off.
-    #[error("the order cannot be determined: rank H_L − mL grew at every depth up to L = {depth} ({detail}); noisy data need a looser rank tolerance")]
+    /// rank H_L − mL did not settle before the data ran out, or every depth had full rank.
+    #[error("the order cannot be determined: {detail}")]
     OrderUndetermined {
         /// L, the depth of the Hankel matrix.
         depth: usize,
-        /// The ranks that showed it.
+        /// What the ranks showed, and what to do about it.
         detail: String,
+    },
+    /// The inputs alone are not persistently exciting of order L (rank U_L < mL).
+    #[error("the inputs are not persistently exciting of order L = {depth}: rank of the input Hankel matrix U_L is {rank} < mL = {needed}")]
+    InputsNotExciting {
+        /// L, the depth of the Hankel matrix.
+        depth: usize,
+        /// Rank of U_L.
+        rank: usize,
+        /// mL.
+        needed: usize,
+    },
+    /// The data show more rank than an order-n system gives: noise, or a tolerance too tight.
+    #[error("at L = {depth} the data matrix has rank {rank} > mL + n = {expected}: the data do not fit an order-n system at this rank tolerance (noisy data need a looser one)")]
+    RankAboveOrder {
+        /// L, the depth of the Hankel matrix.
+        depth: usize,
+        /// The rank counted.
+        rank: usize,
+        /// mL + n.
+        expected: usize,
     },
     /// The initial window is shorter than the lag (Assumption 1, part 1).
     #[error("t_ini = {t_ini} is less than the lag {lag}: the initial window does not determine the state (Assumption 1)")]

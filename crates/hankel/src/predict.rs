@@ -44,6 +44,9 @@ pub struct PredictorInfo {
     pub threshold: f64,
     /// ‖part of Y_f outside the span of col(U_p, Y_p, U_f)‖_F / ‖H_L‖_F: zero for exact data.
     pub output_residual: f64,
+    /// Threshold the output pivots are judged by: `threshold` times the condition number
+    /// σ_1/σ_r of the past block, the error an unpivoted QR leaves in them.
+    pub output_threshold: f64,
     /// rank H_L as these pivots count it.
     pub rank: usize,
 }
@@ -165,8 +168,14 @@ impl Predictors {
         } else {
             0.0
         };
+        let kappa_past = if r0 > 0 {
+            sigma[0] / sigma[r0 - 1]
+        } else {
+            1.0
+        };
+        let output_threshold = threshold * kappa_past.max(1.0);
         let extra = (tm_max..k2)
-            .filter(|&j| lower[(j, j)].abs() > threshold)
+            .filter(|&j| lower[(j, j)].abs() > output_threshold)
             .count();
         let info = PredictorInfo {
             depth,
@@ -175,6 +184,7 @@ impl Predictors {
             min_input_pivot,
             threshold,
             output_residual,
+            output_threshold,
             rank: r0 + tm_max + extra,
         };
 
@@ -353,7 +363,7 @@ pub fn predictors_for_horizon(
     t_max: usize,
     opts: &RankOptions,
 ) -> Result<(Predictors, crate::rank::OrderLag), HankelError> {
-    let ol = crate::rank::OrderLag::analyze(data, t_ini, opts)?;
+    let ol = crate::rank::OrderLag::analyze(data, opts)?;
     if t_ini < ol.lag {
         return Err(HankelError::TIniBelowLag { t_ini, lag: ol.lag });
     }
@@ -362,7 +372,7 @@ pub fn predictors_for_horizon(
             "the horizon must be at least 1".into(),
         ));
     }
-    let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
+    let m = data[0].u.ncols();
     let beyond = |opts: &RankOptions| -> HankelError {
         match crate::rank::RankReport::analyze(data, t_ini, opts) {
             Ok(r) => HankelError::HorizonBeyondLimit {
@@ -377,17 +387,40 @@ pub fn predictors_for_horizon(
     if (columns(data, depth.min(usize::MAX - 1)) as u128) < needed {
         return Err(beyond(opts));
     }
-    let _ = p;
+    // When the factorization disagrees with Assumption 1, say whether the horizon is simply
+    // beyond what the data support, or what else is wrong.
+    let explain = |e: HankelError| -> HankelError {
+        match crate::rank::RankReport::analyze(data, t_ini, opts) {
+            Ok(r) if t_max > r.t_limit => HankelError::HorizonBeyondLimit {
+                horizon: t_max,
+                t_limit: r.t_limit,
+            },
+            Ok(_) => e,
+            Err(report_error) => report_error,
+        }
+    };
     let pred = match Predictors::new(data, t_ini, t_max, opts) {
         Ok(pr) => pr,
-        Err(HankelError::NotEnoughData { .. }) | Err(HankelError::DependentInputs { .. }) => {
-            return Err(beyond(opts))
+        Err(e @ (HankelError::NotEnoughData { .. } | HankelError::DependentInputs { .. })) => {
+            return Err(explain(e))
         }
         Err(e) => return Err(e),
     };
     let expected = m * depth + ol.order;
-    if pred.info().rank != expected || pred.order() != ol.order {
-        return Err(beyond(opts));
+    let rank = pred.info().rank;
+    if rank < expected || pred.order() < ol.order {
+        return Err(explain(HankelError::NotExciting {
+            depth,
+            rank,
+            expected,
+        }));
+    }
+    if rank > expected || pred.order() > ol.order {
+        return Err(explain(HankelError::RankAboveOrder {
+            depth,
+            rank,
+            expected,
+        }));
     }
     Ok((pred, ol))
 }

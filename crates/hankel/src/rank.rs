@@ -61,6 +61,8 @@ pub struct DepthRank {
     pub rank: usize,
     /// mL + n, once n is known.
     pub expected: Option<usize>,
+    /// Rank of the input rows U_L alone: mL when the inputs are persistently exciting of order L.
+    pub input_rank: usize,
     /// The singular values at the cut and the threshold.
     pub info: RankInfo,
     /// All singular values of H_L, non-increasing.
@@ -89,29 +91,21 @@ pub struct RankReport {
 /// A rank gap σ_r/σ_{r+1} below this makes a rank decision fragile, and is warned about.
 pub const FRAGILE_GAP: f64 = 1e3;
 
-fn probe(
-    data: &[Trajectory],
-    depth: usize,
-    t_ini: usize,
-    opts: &RankOptions,
-) -> Result<DepthRank, HankelError> {
+fn probe(data: &[Trajectory], depth: usize, opts: &RankOptions) -> Result<DepthRank, HankelError> {
     let m = data[0].u.ncols();
     let p = data[0].y.ncols();
     let rows = (m + p) * depth;
     let cols = columns(data, depth);
     opts.admit(&format!("rank probe at L = {depth}"), rows, cols)?;
-    let xt = hankel_transposed(
-        data,
-        depth,
-        RowLayout::PastFuture {
-            t_ini: t_ini.min(depth),
-        },
-    );
-    let singular_values = if cols == 0 {
-        Vec::new()
+    // All rows as "past", so that the input rows U_L come first and contiguous.
+    let xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini: depth });
+    let (singular_values, input_rank) = if cols == 0 {
+        (Vec::new(), 0)
     } else {
         // pinv's SVD keeps the accuracy the rank cut needs on very tall matrices.
-        ddgame_pinv::singular_values(xt.as_ref())?
+        let s = ddgame_pinv::singular_values(xt.as_ref())?;
+        let inputs = xt.get(.., ..m * depth);
+        (s, ddgame_pinv::numerical_rank(inputs, opts.tol)?.rank)
     };
     let info = rank_of_singular_values(&singular_values, rows, cols, opts.tol);
     Ok(DepthRank {
@@ -119,6 +113,7 @@ fn probe(
         rows,
         columns: cols,
         rank: info.rank,
+        input_rank,
         expected: None,
         info,
         singular_values,
@@ -128,40 +123,48 @@ fn probe(
 /// Order and lag from rank H_L, L = 1, 2, … until rank H_L − mL stops growing.
 pub(crate) fn order_and_lag(
     data: &[Trajectory],
-    t_ini: usize,
     opts: &RankOptions,
     probes: &mut Vec<DepthRank>,
 ) -> Result<(usize, usize), HankelError> {
     let m = data[0].u.ncols();
     let mut prev = 0usize; // rank O_0 = 0
     for depth in 1.. {
-        let pr = probe(data, depth, t_ini, opts)?;
-        let (rank, cols, rows) = (pr.rank, pr.columns, pr.rows);
-        let detail = format!("rank {rank} at L = {depth} with {cols} columns");
+        let pr = probe(data, depth, opts)?;
+        let (rank, cols, rows, input_rank) = (pr.rank, pr.columns, pr.rows, pr.input_rank);
         probes.push(pr);
+        if cols < m * depth + prev {
+            return Err(HankelError::NotEnoughData {
+                depth,
+                columns: cols,
+                needed: m * depth + prev,
+            });
+        }
+        if input_rank < m * depth {
+            return Err(HankelError::InputsNotExciting {
+                depth,
+                rank: input_rank,
+                needed: m * depth,
+            });
+        }
         if rank < m * depth + prev {
-            if cols < m * depth + prev {
-                return Err(HankelError::NotEnoughData {
-                    depth,
-                    columns: cols,
-                    needed: m * depth + prev,
-                });
-            }
             return Err(HankelError::NotExciting {
                 depth,
                 rank,
                 expected: m * depth + prev,
             });
         }
+        // A rank capped by the column count says nothing about the order.
+        if rank == cols && cols < rows {
+            let detail = format!(
+                "rank H_L − mL kept growing until the data ran out of columns at L = {depth} (rank {rank} = columns): \
+                 either more data are needed, or noise inflates the rank (then the singular-value gaps \
+                 of `check` show it, and a looser rank tolerance, --rank-tol, finds the order)"
+            );
+            return Err(HankelError::OrderUndetermined { depth, detail });
+        }
         let o = rank - m * depth;
         if o == prev {
             return Ok((prev, depth - 1));
-        }
-        if rank == cols && cols < rows {
-            return Err(HankelError::OrderUndetermined {
-                depth,
-                detail: format!("{detail}: the data ran out before the rank settled"),
-            });
         }
         prev = o;
     }
@@ -182,7 +185,7 @@ impl RankReport {
         }
         let m = data[0].u.ncols();
         let mut probes = Vec::new();
-        let (n, lag) = order_and_lag(data, t_ini, opts, &mut probes)?;
+        let (n, lag) = order_and_lag(data, opts, &mut probes)?;
         for pr in probes.iter_mut() {
             pr.expected = Some(m * pr.depth + n.min(pr.depth * data[0].y.ncols()));
         }
@@ -214,7 +217,7 @@ impl RankReport {
             if let Some(pr) = probes.iter().find(|pr| pr.depth == depth) {
                 return Ok(ok(pr));
             }
-            let mut pr = probe(data, depth, t_ini, opts)?;
+            let mut pr = probe(data, depth, opts)?;
             pr.expected = Some(expected(depth));
             let good = ok(&pr);
             probes.push(pr);
@@ -340,16 +343,12 @@ pub struct OrderLag {
 
 impl OrderLag {
     /// rank H_L for L = 1, 2, … until rank H_L − mL settles.
-    pub fn analyze(
-        data: &[Trajectory],
-        t_ini: usize,
-        opts: &RankOptions,
-    ) -> Result<OrderLag, HankelError> {
+    pub fn analyze(data: &[Trajectory], opts: &RankOptions) -> Result<OrderLag, HankelError> {
         if data.is_empty() {
             return Err(HankelError::Argument("no offline data".into()));
         }
         let mut probes = Vec::new();
-        let (order, lag) = order_and_lag(data, t_ini, opts, &mut probes)?;
+        let (order, lag) = order_and_lag(data, opts, &mut probes)?;
         Ok(OrderLag { order, lag, probes })
     }
 }

@@ -563,10 +563,11 @@ pub mod checks {
         }
     }
 
-    /// Runs `cases` proptest cases of `strategy` with a deterministic generator (the same shapes
-    /// on every run, so the counts are reproducible) and no failure persistence. Panics with the
-    /// shrunk failing input when `test` fails, and when fewer than `min_ran_fraction` of the cases
-    /// ran (so that a property that skips most cases cannot pass vacuously). Prints the counts.
+    /// Runs `cases` proptest cases of `strategy` (`PROPTEST_CASES` overrides) with a deterministic
+    /// generator (the same shapes on every run, so the counts are reproducible) and no failure
+    /// persistence. Panics with the shrunk failing input when `test` fails, and when fewer than
+    /// `min_ran_fraction` of the cases ran (so that a property that skips most cases cannot pass
+    /// vacuously). Prints the counts.
     pub fn run_counted<S: Strategy>(
         name: &str,
         cases: u32,
@@ -574,6 +575,11 @@ pub mod checks {
         strategy: S,
         test: impl Fn(S::Value) -> Result<Case, TestCaseError>,
     ) -> CaseCounts {
+        // The usual proptest override, for longer runs: PROPTEST_CASES=500 cargo test …
+        let cases = std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(cases);
         let config = Config {
             cases,
             failure_persistence: None,

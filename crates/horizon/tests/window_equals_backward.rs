@@ -1,0 +1,252 @@
+//! The window recursion (design notes §4) against Algorithm 1 per horizon, on random games.
+//!
+//! Both compute the first-stage gains K_1(T), L_1(T) of the T-stage game for T = 1..T_max from
+//! the same predictors; they are exactly equal in exact arithmetic, so the difference is rounding
+//! of two different backward passes: 1e-9 relative to max(1, ‖K‖) leaves ~6 digits of headroom
+//! over ε for the condition numbers up to the solvers' limit (1e12 would eat them all, which is
+//! why cases the solvers refuse are skipped rather than compared).
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use ddgame_backward::SolverSettings;
+use ddgame_game::{Game, Reference};
+use ddgame_hankel::{predictors_for_horizon, Predictors, RankOptions};
+use ddgame_horizon::{
+    backward_gains, play, sweep, window_gains, HorizonError, Method, RecedingHorizon, SweepOptions,
+};
+use ddgame_testkit::{game_shapes, random_game, GameShape};
+use faer::{Col, Mat};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, TestCaseError, TestRunner};
+
+/// Gains of the two methods agree to this, relative to max(1, largest entry).
+const GAIN_TOL: f64 = 1e-9;
+/// Closed-loop costs of stable horizons agree to this, relative to max(1, |J|): J is a smooth
+/// function of (K, L), so a 1e-9 change of the gains moves it by ~1e-9 times the loop's
+/// sensitivity 1/(1 − ρ); 1e-6 allows ρ up to ~0.999.
+const COST_TOL: f64 = 1e-6;
+/// Cases per property, and the skips allowed: the test fails when more cases skip than pass.
+const CASES: u32 = 32;
+
+fn max_abs(m: &Mat<f64>) -> f64 {
+    m.norm_max()
+}
+
+fn max_abs_col(c: &Col<f64>) -> f64 {
+    c.iter().fold(0.0_f64, |a, &x| a.max(x.abs()))
+}
+
+/// Random game shapes (N 1–4, m_i 1–3, p 1–4, n 1–6, T_max 1–8) with constant references.
+fn constant_shapes() -> impl Strategy<Value = GameShape> {
+    game_shapes(8).prop_map(|mut s| {
+        s.varying_reference = false;
+        s
+    })
+}
+
+/// Rich data refused by `predictors_for_horizon` (a data-layer bug, see the report): counted
+/// and skipped, so that it does not hide what this file tests.
+static REFUSED: AtomicUsize = AtomicUsize::new(0);
+
+fn predictors(game: &Game, t_max: usize) -> Result<Predictors, TestCaseError> {
+    predictors_for_horizon(&game.data, game.t_ini, t_max, &RankOptions::default())
+        .map(|(p, _)| p)
+        .map_err(|e| {
+            REFUSED.fetch_add(1, Ordering::Relaxed);
+            TestCaseError::reject(format!("rich data refused: {e}"))
+        })
+}
+
+fn runner() -> TestRunner {
+    TestRunner::new(Config {
+        cases: CASES,
+        max_global_rejects: CASES,
+        failure_persistence: None,
+        ..Config::default()
+    })
+}
+
+#[test]
+fn window_gains_equal_backward_gains_for_every_horizon() {
+    let skipped = AtomicUsize::new(0);
+    let worst = std::sync::Mutex::new(0.0_f64);
+    let result = runner().run(&constant_shapes(), |shape| {
+        let rg = random_game(&shape);
+        let (game, t_max) = (&rg.game, rg.horizon);
+        let pred = predictors(game, t_max)?;
+        let w = window_gains(&pred, game.costs(), t_max, 1e12);
+        let b = backward_gains(&pred, game.costs(), t_max, SolverSettings::default(), None);
+        let (w, b) = match (w, b) {
+            (Ok(w), Ok(b)) => (w, b),
+            (w, b) => {
+                skipped.fetch_add(1, Ordering::Relaxed);
+                return Err(TestCaseError::reject(format!(
+                    "ill-conditioned: window {:?}, backward {:?}",
+                    w.err(),
+                    b.err()
+                )));
+            }
+        };
+        prop_assert_eq!(w.k.len(), t_max);
+        prop_assert_eq!(b.k.len(), t_max);
+        for t in 0..t_max {
+            prop_assert_eq!(w.k[t].shape(), (game.m(), pred.window_len()));
+            let dk = max_abs(&(&w.k[t] - &b.k[t])) / max_abs(&b.k[t]).max(1.0);
+            let dl = max_abs_col(&(&w.l[t] - &b.l[t])) / max_abs_col(&b.l[t]).max(1.0);
+            {
+                let mut g = worst.lock().unwrap();
+                *g = g.max(dk).max(dl);
+            }
+            prop_assert!(
+                dk <= GAIN_TOL && dl <= GAIN_TOL,
+                "T = {}: relative |ΔK| = {dk:.3e}, |ΔL| = {dl:.3e} (κ window {:.2e}, backward {:.2e}); seed {}",
+                t + 1,
+                w.condition[t],
+                b.condition[t],
+                shape.seed
+            );
+        }
+        Ok(())
+    });
+    eprintln!(
+        "window = backward: {} cases, {} skipped as ill-conditioned, largest relative difference {:.3e}",
+        CASES,
+        skipped.load(Ordering::Relaxed),
+        *worst.lock().unwrap()
+    );
+    eprintln!(
+        "  rich data refused by predictors_for_horizon (this file so far): {}",
+        REFUSED.load(Ordering::Relaxed)
+    );
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+}
+
+#[test]
+fn sweep_by_window_and_by_backward_agree() {
+    let skipped = AtomicUsize::new(0);
+    let (stable, selected) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let result = runner().run(&constant_shapes(), |shape| {
+        let rg = random_game(&shape);
+        let (game, t_max) = (&rg.game, rg.horizon);
+        let pred = predictors(game, t_max)?;
+        let z0 = game.initial.stacked();
+        let opts = SweepOptions {
+            steps: 300,
+            ..SweepOptions::new(t_max)
+        };
+        let sw = sweep(&pred, game.costs(), z0.as_ref(), &opts, None);
+        let sb = sweep(
+            &pred,
+            game.costs(),
+            z0.as_ref(),
+            &SweepOptions {
+                method: Method::Backward,
+                ..opts
+            },
+            None,
+        );
+        let (sw, sb) = match (sw, sb) {
+            (Ok(a), Ok(b)) => (a, b),
+            (a, b) => {
+                skipped.fetch_add(1, Ordering::Relaxed);
+                return Err(TestCaseError::reject(format!(
+                    "ill-conditioned: window {:?}, backward {:?}",
+                    a.err(),
+                    b.err()
+                )));
+            }
+        };
+        prop_assert_eq!(sw.method, Method::Window);
+        prop_assert_eq!(sb.method, Method::Backward);
+        prop_assert_eq!(sw.horizons.len(), t_max);
+        // The selection compares a change with ε; only a change within rounding of ε could flip it.
+        let near_tol = sw
+            .horizons
+            .iter()
+            .filter_map(|h| h.change)
+            .any(|c| (c - opts.tol).abs() <= 1e-6 * opts.tol);
+        if !near_tol {
+            prop_assert_eq!(sw.selected_horizon, sb.selected_horizon);
+        }
+        if sw.selected_horizon.is_some() {
+            selected.fetch_add(1, Ordering::Relaxed);
+        }
+        for (hw, hb) in sw.horizons.iter().zip(&sb.horizons) {
+            prop_assert_eq!(hw.horizon, hb.horizon);
+            // The closed loops' spectral radii are continuous in K: equal to rounding.
+            prop_assert!(
+                (hw.spectral_radius - hb.spectral_radius).abs()
+                    <= 1e-6 * hw.spectral_radius.max(1.0),
+                "T = {}: ρ {} vs {}",
+                hw.horizon,
+                hw.spectral_radius,
+                hb.spectral_radius
+            );
+            if (hw.spectral_radius - 1.0).abs() > 1e-6 {
+                prop_assert_eq!(hw.divergent, hb.divergent);
+            }
+            if hw.spectral_radius < 0.999 {
+                stable.fetch_add(1, Ordering::Relaxed);
+                for (jw, jb) in hw.closed_loop_cost.iter().zip(&hb.closed_loop_cost) {
+                    let (jw, jb) = (jw.expect("stable loop, finite cost"), jb.expect("finite"));
+                    prop_assert!(
+                        (jw - jb).abs() <= COST_TOL * jw.abs().max(1.0),
+                        "T = {}: J {jw} vs {jb}",
+                        hw.horizon
+                    );
+                }
+            }
+        }
+        Ok(())
+    });
+    eprintln!(
+        "sweep window vs backward: {} cases, {} skipped as ill-conditioned, {} converged, {} stable horizons' costs compared",
+        CASES,
+        skipped.load(Ordering::Relaxed),
+        selected.load(Ordering::Relaxed),
+        stable.load(Ordering::Relaxed)
+    );
+    eprintln!(
+        "  rich data refused by predictors_for_horizon (this file so far): {}",
+        REFUSED.load(Ordering::Relaxed)
+    );
+    if let Err(e) = result {
+        panic!("{e}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// Section 4 treats constant references only: every entry point refuses a varying one and
+    /// names the first player whose reference varies.
+    #[test]
+    fn varying_reference_is_refused(shape in game_shapes(4), first_constant in any::<bool>()) {
+        let mut shape = shape;
+        shape.varying_reference = true;
+        let rg = random_game(&shape);
+        let mut game = rg.game.clone();
+        let n_players = game.n_players();
+        let mut expected = 0;
+        if first_constant && n_players > 1 {
+            game.players[0].reference = Reference::Constant(Col::zeros(game.p()));
+            expected = 1;
+        }
+        let t_max = rg.horizon;
+        let pred = predictors(&game, t_max)?;
+        let costs = game.costs();
+        let z0 = game.initial.stacked();
+        let refused = |r: Result<(), HorizonError>| matches!(r, Err(HorizonError::VaryingReference(i)) if i == expected);
+        prop_assert!(refused(window_gains(&pred, costs, t_max, 1e12).map(|_| ())));
+        prop_assert!(refused(backward_gains(&pred, costs, t_max, SolverSettings::default(), None).map(|_| ())));
+        for method in [Method::Window, Method::Backward] {
+            let opts = SweepOptions { method, steps: 10, ..SweepOptions::new(t_max) };
+            prop_assert!(refused(sweep(&pred, costs, z0.as_ref(), &opts, None).map(|_| ())));
+        }
+        let horizons = vec![1; n_players];
+        prop_assert!(refused(play(&pred, costs, z0.as_ref(), &horizons, 10, 1e12).map(|_| ())));
+        prop_assert!(refused(RecedingHorizon::new(&pred, costs, &horizons, z0.as_ref()).map(|_| ())));
+    }
+}
