@@ -127,13 +127,23 @@ impl OutputArgs {
 #[derive(Args, Debug, Clone)]
 pub struct DataArgs {
     /// Relative rank tolerance: σ counts as zero when σ ≤ TOL·σ_1 (default max(rows, cols)·ε).
-    #[arg(long, value_name = "TOL", conflicts_with = "rank_abs_tol")]
+    #[arg(
+        long,
+        value_name = "TOL",
+        conflicts_with = "rank_abs_tol",
+        allow_negative_numbers = true
+    )]
     pub rank_tol: Option<f64>,
     /// Absolute rank tolerance: σ counts as zero when σ ≤ TOL.
-    #[arg(long, value_name = "TOL")]
+    #[arg(long, value_name = "TOL", allow_negative_numbers = true)]
     pub rank_abs_tol: Option<f64>,
     /// Largest relative residual of col(u_ini, y_ini) off the behavior of the data.
-    #[arg(long, value_name = "TOL", default_value_t = 1e-6)]
+    #[arg(
+        long,
+        value_name = "TOL",
+        default_value_t = 1e-6,
+        allow_negative_numbers = true
+    )]
     pub initial_tol: f64,
     /// Project inconsistent initial data onto the behavior instead of refusing them.
     #[arg(long)]
@@ -148,11 +158,11 @@ impl DataArgs {
     pub fn rank_options(&self) -> Result<RankOptions, CliError> {
         let tol = match (self.rank_tol, self.rank_abs_tol) {
             (Some(r), _) => {
-                positive("--rank-tol", r)?;
+                non_negative("--rank-tol", r)?;
                 Tolerance::Relative(r)
             }
             (None, Some(a)) => {
-                positive("--rank-abs-tol", a)?;
+                non_negative("--rank-abs-tol", a)?;
                 Tolerance::Absolute(a)
             }
             (None, None) => Tolerance::Default,
@@ -171,6 +181,17 @@ impl DataArgs {
             max_elements: self.max_elements,
             max_depth: None,
         })
+    }
+}
+
+/// Checks that argument `name` is a finite number ≥ 0.
+pub fn non_negative(name: &str, v: f64) -> Result<(), CliError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(CliError::input(format!(
+            "{name} {v}: must be a finite number ≥ 0"
+        )))
     }
 }
 
@@ -228,6 +249,15 @@ pub fn decode_any(kind: &str, payload: &[u8]) -> Result<serde_json::Value, CliEr
         "play" => as_json::<ddgame_horizon::Play>(payload),
         "report" => as_json::<report::ReportDoc>(payload),
         other => Err(CliError::input(format!("unknown result kind {other:?}"))),
+    }
+}
+
+/// An error of the data layer about a horizon, prefixed with the argument that asked for it.
+pub fn horizon_arg(arg: &str, e: ddgame_hankel::HankelError) -> CliError {
+    let e = CliError::from(e);
+    CliError {
+        kind: e.kind,
+        message: format!("{arg}: {}", e.message),
     }
 }
 

@@ -612,13 +612,13 @@ const CASES: &[Case] = &[
         name: "negative --rank-tol",
         args: |_| with(&["check"], paper(), &["--rank-tol=-1"]),
         status: 2,
-        stderr: &["--rank-tol -1", "must be a finite number > 0"],
+        stderr: &["--rank-tol -1", "must be a finite number ≥ 0"],
     },
     Case {
         name: "negative --rank-tol as a separate word",
         args: |_| with(&["check"], paper(), &["--rank-tol", "-1"]),
         status: 2,
-        stderr: &["-1"],
+        stderr: &["--rank-tol -1", "must be a finite number ≥ 0"],
     },
     Case {
         name: "NaN --rank-abs-tol",
@@ -630,7 +630,7 @@ const CASES: &[Case] = &[
             )
         },
         status: 2,
-        stderr: &["--rank-abs-tol NaN", "must be a finite number > 0"],
+        stderr: &["--rank-abs-tol NaN", "must be a finite number ≥ 0"],
     },
     Case {
         name: "sweep --steps 0",

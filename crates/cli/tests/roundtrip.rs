@@ -280,16 +280,20 @@ fn known_infinite() -> impl Strategy<Value = KnownInfinite> {
             rows(m, n),
             nums(m),
             prop::option::of(nums(2)),
+            prop::collection::vec(any::<bool>(), 2),
             any::<usize>(),
             num(),
         )
-            .prop_map(|(k, l, cost, iterations, change)| KnownInfinite {
-                k,
-                l,
-                cost,
-                iterations,
-                change,
-            })
+            .prop_map(
+                |(k, l, cost, unbounded, iterations, change)| KnownInfinite {
+                    k,
+                    l,
+                    cost,
+                    unbounded,
+                    iterations,
+                    change,
+                },
+            )
     })
 }
 

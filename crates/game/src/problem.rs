@@ -3,6 +3,7 @@
 //! Structural errors (wrong types, unknown fields) come back as [`GameError::Syntax`] with the
 //! JSON path of the offending value; rule violations as [`GameError::Invalid`] naming the field.
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -135,7 +136,7 @@ impl ProblemFile {
             let path = e.path().to_string();
             let inner = e.into_inner();
             GameError::Syntax {
-                path: if path == "." {
+                path: if path == "." || path == "?" {
                     "problem file".into()
                 } else {
                     path
@@ -164,7 +165,19 @@ impl ProblemFile {
                 ),
             });
         }
-        let text = std::fs::read_to_string(path).map_err(io)?;
+        // A pipe or a device reports length 0: the read itself is bounded as well.
+        let mut text = String::new();
+        std::fs::File::open(path)
+            .map_err(io)?
+            .take(MAX_FILE_BYTES + 1)
+            .read_to_string(&mut text)
+            .map_err(io)?;
+        if text.len() as u64 > MAX_FILE_BYTES {
+            return Err(GameError::Io {
+                path: path.display().to_string(),
+                message: format!("file holds more than the {MAX_FILE_BYTES} bytes allowed"),
+            });
+        }
         ProblemFile::from_json(&text)
     }
 
@@ -175,6 +188,9 @@ impl ProblemFile {
         for (i, spec) in self.players.iter().enumerate() {
             players.push(player(i, spec, p)?);
         }
+        // The players' rules first: `inputs` sizes every data matrix below, and an empty `u`
+        // (no rows to check its width against) must not stand for a matrix of any width.
+        crate::validate::players(self.t_ini, &players)?;
         let m: usize = players.iter().map(|pl| pl.inputs).sum();
         let mut data = Vec::with_capacity(self.data.len());
         for (s, spec) in self.data.iter().enumerate() {

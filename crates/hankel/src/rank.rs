@@ -132,11 +132,11 @@ pub(crate) fn order_and_lag(
         let pr = probe(data, depth, opts)?;
         let (rank, cols, rows, input_rank) = (pr.rank, pr.columns, pr.rows, pr.input_rank);
         probes.push(pr);
+        // Too few columns for even the rank seen so far: the rank never settled.
         if cols < m * depth + prev {
-            return Err(HankelError::NotEnoughData {
+            return Err(HankelError::OrderUndetermined {
                 depth,
-                columns: cols,
-                needed: m * depth + prev,
+                detail: ran_out(depth, cols),
             });
         }
         if input_rank < m * depth {
@@ -155,12 +155,10 @@ pub(crate) fn order_and_lag(
         }
         // A rank capped by the column count says nothing about the order.
         if rank == cols && cols < rows {
-            let detail = format!(
-                "rank H_L − mL kept growing until the data ran out of columns at L = {depth} (rank {rank} = columns): \
-                 either more data are needed, or noise inflates the rank (then the singular-value gaps \
-                 of `check` show it, and a looser rank tolerance, --rank-tol, finds the order)"
-            );
-            return Err(HankelError::OrderUndetermined { depth, detail });
+            return Err(HankelError::OrderUndetermined {
+                depth,
+                detail: ran_out(depth, cols),
+            });
         }
         let o = rank - m * depth;
         if o == prev {
@@ -169,6 +167,14 @@ pub(crate) fn order_and_lag(
         prev = o;
     }
     unreachable!("the loop returns once the data run out of columns")
+}
+
+fn ran_out(depth: usize, cols: usize) -> String {
+    format!(
+        "rank H_L − mL kept growing until the data ran out of columns at L = {depth} ({cols} columns): \
+         either more data are needed, or noise inflates the rank (then the singular-value gaps of \
+         `check` show it, and a looser rank tolerance, --rank-tol, finds the order)"
+    )
 }
 
 impl RankReport {

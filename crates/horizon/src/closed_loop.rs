@@ -16,6 +16,9 @@ pub struct ClosedLoop {
     pub spectral_radius: f64,
     /// True when that radius is ≥ 1: the closed loop diverges.
     pub divergent: bool,
+    /// Steps simulated: fewer than asked when the costs overflowed (without recording) or the
+    /// inputs or outputs left the floating-point range.
+    pub steps: usize,
 }
 
 /// A recorded closed loop: inputs (steps × m) and outputs (steps × p).
@@ -23,7 +26,7 @@ pub type InputsOutputs = (Mat<f64>, Mat<f64>);
 
 /// Simulates `steps` steps from the window `z0` with the stacked gains (K, L), all players
 /// together (rows in player order), and returns the costs; with `record`, also the inputs
-/// (steps × m) and outputs (steps × p). Cost: O(steps · d_0 (m + p)) plus one d_0 × d_0
+/// (steps × m) and outputs (steps × p), cut at the last finite step. Cost: O(steps · d_0 (m + p)) plus one d_0 × d_0
 /// eigenvalue problem.
 pub fn closed_loop(
     w: &WindowDynamics,
@@ -43,6 +46,7 @@ pub fn closed_loop(
     let mut traj = record.then(|| (Mat::<f64>::zeros(steps, m), Mat::<f64>::zeros(steps, p)));
     let mut u = Col::<f64>::zeros(m);
     let mut y = Col::<f64>::zeros(p);
+    let mut done = 0;
     for step in 0..steps {
         for r in 0..m {
             u[r] = l[r] + (0..z.nrows()).map(|c| k[(r, c)] * z[c]).sum::<f64>();
@@ -50,6 +54,11 @@ pub fn closed_loop(
         for r in 0..p {
             y[r] = (0..z.nrows()).map(|c| w.g_z[(r, c)] * z[c]).sum::<f64>()
                 + (0..m).map(|c| w.g_u[(r, c)] * u[c]).sum::<f64>();
+        }
+        // A closed loop that has left the floating-point range has no more steps to show.
+        if !(u.iter().all(|x| x.is_finite()) && y.iter().all(|x| x.is_finite())) {
+            acc.iter_mut().for_each(|c| *c = f64::INFINITY);
+            break;
         }
         for (i, pl) in costs.players.iter().enumerate() {
             let lref = pl.reference.constant().expect("constant reference");
@@ -75,16 +84,19 @@ pub fn closed_loop(
             ty.row_mut(step).copy_from(y.transpose());
         }
         w.shift(&mut z, u.as_ref(), y.as_ref());
+        done = step + 1;
         if !acc.iter().all(|c| c.is_finite()) && !record {
             break;
         }
     }
+    let traj = traj.map(|(tu, ty)| (tu.get(..done, ..).to_owned(), ty.get(..done, ..).to_owned()));
     let rho = spectral_radius(w, k);
     let result = ClosedLoop {
         cost: acc.iter().map(|&c| c.is_finite().then_some(c)).collect(),
         spectral_radius: rho,
         // A NaN radius (failed eigenvalues) counts as divergent too.
         divergent: rho.is_nan() || rho >= 1.0,
+        steps: done,
     };
     (result, traj)
 }

@@ -13,9 +13,14 @@ pub enum HorizonError {
         /// The error of Algorithm 1.
         source: BackwardError,
     },
-    /// The window recursion failed.
-    #[error("window recursion: {0}")]
-    Window(#[from] OracleError),
+    /// The window recursion failed at the step that is the first stage of this horizon.
+    #[error("horizon T = {horizon} (window recursion): {source}")]
+    Window {
+        /// The horizon T whose first stage failed.
+        horizon: usize,
+        /// The error of the coupled recursion.
+        source: OracleError,
+    },
     /// Section 4 treats constant references only.
     #[error("players[{0}].reference varies with the stage; sweep and play need a constant reference (Section 4)")]
     VaryingReference(usize),

@@ -88,15 +88,11 @@ pub fn backward_gains(
                             )
                         })
                         .map_err(|source| HorizonError::Backward { horizon, source });
-                    let failed = r.is_err();
+                    // Every horizon runs even after a failure, so that the error reported (the
+                    // shortest failing horizon) does not depend on which worker came first.
                     *slots[horizon - 1].lock().expect("slot lock") = Some(r);
                     if let Some(f) = progress {
                         f();
-                    }
-                    if failed {
-                        // Stop early: the first error is reported, the rest of the work is moot.
-                        next.store(t_max, Ordering::Relaxed);
-                        break;
                     }
                 }
             });
@@ -106,7 +102,7 @@ pub fn backward_gains(
         .into_iter()
         .map(|s| s.into_inner().expect("slot lock"))
         .collect();
-    // Report the shortest failing horizon (others may have stopped without being computed).
+    // Report the shortest failing horizon.
     if let Some(Some(Err(e))) = results.iter().find(|r| matches!(r, Some(Err(_)))) {
         return Err(e.clone());
     }
@@ -165,8 +161,10 @@ pub fn window_gains(
             .constant()
             .expect("checked constant")
     };
-    for _ in 0..t_max {
-        let kappa = rec.step(sys, costs, refs)?;
+    for horizon in 1..=t_max {
+        let kappa = rec
+            .step(sys, costs, refs)
+            .map_err(|source| HorizonError::Window { horizon, source })?;
         out.k.push(w.canonical(rec.k()));
         out.l.push(rec.l().to_owned());
         out.condition.push(kappa);

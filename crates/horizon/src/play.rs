@@ -26,7 +26,7 @@ pub struct Play {
     pub horizons: Vec<usize>,
     /// J̃^i per player (`null` when not finite).
     pub closed_loop_cost: Vec<Option<f64>>,
-    /// The inputs and outputs played.
+    /// The inputs and outputs played (cut short where a divergent loop left the f64 range).
     pub trajectory: Trajectory,
     /// The gains played: player i's rows are K^i_1(T_i), L^i_1(T_i).
     pub k: Rows,

@@ -218,7 +218,10 @@ fn singular_stage_problem_is_named_by_its_stage() {
         let z0 = game.initial.stacked();
         let opts = SweepOptions::new(t_max);
         match sweep(&pred, game.costs(), z0.as_ref(), &opts, None) {
-            Err(HorizonError::Window(OracleError::Singular { at, .. })) => {
+            Err(HorizonError::Window {
+                source: OracleError::Singular { at, .. },
+                ..
+            }) => {
                 assert!(at.contains(&format!("{} steps", k + 1)), "{at}")
             }
             other => panic!("window sweep, delay {k}: {other:?}"),
@@ -282,7 +285,10 @@ fn near_singular_verdict_follows_max_condition() {
     // The window recursion judges H̄ with the same limit.
     assert!(matches!(
         window_gains(&pred, game.costs(), horizon, limit),
-        Err(HorizonError::Window(OracleError::Singular { .. }))
+        Err(HorizonError::Window {
+            source: OracleError::Singular { .. },
+            ..
+        })
     ));
 }
 
@@ -495,7 +501,7 @@ fn rescaled_inputs_and_outputs_give_the_equivalent_equilibrium() {
 /// (Theorem 1, ~2e-15), the window recursion equals Algorithm 1 at T = 100, the sweep
 /// converges (T* = 11) and every horizon from T* on is a stable closed loop. The known
 /// infinite-horizon game has no finite cost when δ = 1 (w̄ grows by the steady-state stage
-/// cost each step), and `infinite_horizon` says "did not settle" instead (see the report).
+/// cost each step): `infinite_horizon` returns the limiting gains and flags the costs unbounded.
 #[test]
 fn unit_discount_with_long_horizons() {
     let mut game = paper_game(500, 1);
@@ -534,21 +540,26 @@ fn unit_discount_with_long_horizons() {
         max_iter: 5000,
         ..Default::default()
     };
-    match infinite_horizon(Dynamics::from(sys), game.costs(), None, opts) {
-        Err(OracleError::NotConverged { change, .. }) => {
-            eprintln!("δ = 1: infinite_horizon did not settle (last change {change:.3e})")
+    // The gains settle and are the limit of the finite-horizon gains; the costs are unbounded
+    // (the closed loop cannot hold both players' references), which the result says.
+    let k = infinite_horizon(
+        Dynamics::from(sys),
+        game.costs(),
+        sys.x1.as_ref().map(|x| x.as_ref()),
+        opts,
+    )
+    .expect("the gains settle with δ = 1");
+    assert!(
+        k.unbounded.iter().any(|&u| u),
+        "some cost is unbounded: {:?}",
+        k.unbounded
+    );
+    assert!(k.cost.is_none(), "no finite cost is reported");
+    let long = finite_horizon(Dynamics::from(sys), game.costs(), 400, None, 1e12).unwrap();
+    for (row, row400) in k.k.iter().zip(&long.stages[0].k) {
+        for (a, b) in row.iter().zip(row400) {
+            assert!((a - b).abs() < 1e-8, "K̄ {a} against K̄_1(400) {b}");
         }
-        Ok(k) => {
-            // Acceptable too, if a later version reports the limiting gains: they must be the
-            // limit of the finite-horizon gains.
-            let long = finite_horizon(Dynamics::from(sys), game.costs(), 400, None, 1e12).unwrap();
-            for (row, row400) in k.k.iter().zip(&long.stages[0].k) {
-                for (a, b) in row.iter().zip(row400) {
-                    assert!((a - b).abs() < 1e-8, "K̄ {a} against K̄_1(400) {b}");
-                }
-            }
-        }
-        Err(e) => panic!("unexpected oracle error: {e}"),
     }
 }
 
@@ -758,7 +769,11 @@ fn divergent_closed_loops_are_reported_not_fatal() {
         "{:?}",
         p.closed_loop_cost
     );
-    assert_eq!(p.trajectory.y.len(), 20_000);
+    // The trajectory stops at the last finite step, so that it can be read back.
+    let kept = p.trajectory.y.len();
+    assert!(kept > 1000 && kept < 20_000, "{kept} steps kept");
+    assert!(p.trajectory.y.iter().flatten().all(|v| v.is_finite()));
+    assert!(p.trajectory.u.iter().flatten().all(|v| v.is_finite()));
     // Mixed: one short-sighted player and one far-sighted one.
     let p = play(&pred, game.costs(), z0.as_ref(), &[1, 10], 200, 1e12).unwrap();
     eprintln!(

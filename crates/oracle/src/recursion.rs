@@ -534,8 +534,11 @@ pub struct KnownInfinite {
     pub k: Rows,
     /// L̄ (m entries).
     pub l: Vec<f64>,
-    /// J^i(x_1), when x_1 is known.
+    /// J^i(x_1), when x_1 is known and every cost is finite.
     pub cost: Option<Vec<f64>>,
+    /// Players whose cost is unbounded: δ_i = 1 and a nonzero stage cost at the rest point
+    /// (a constant reference the closed loop cannot reach). `cost` is then `null`.
+    pub unbounded: Vec<bool>,
     /// Steps of the finite-horizon recursion until it settled.
     pub iterations: usize,
     /// Last relative change of (K̄, L̄, P̄, s̄, w̄).
@@ -659,7 +662,9 @@ pub fn infinite_horizon(
     let mut rec = Recursion::new(n, &inputs, p, opts.max_condition);
     let refs = |i: usize| costs.players[i].reference.constant().expect("checked");
     rec.step(sys, costs, refs)?;
+    let n_players = inputs.len();
     let mut change = f64::INFINITY;
+    let mut dw_prev = vec![f64::NAN; n_players];
     for it in 2..=opts.max_iter {
         let (k0, l0) = (rec.k().to_owned(), rec.l().to_owned());
         let p0: Vec<Mat<f64>> = rec.pbar.clone();
@@ -667,18 +672,36 @@ pub fn infinite_horizon(
         let w0 = rec.wbar.clone();
         rec.step(sys, costs, refs)?;
         change = rel(&k0, rec.k()).max(rel_col(&l0, rec.l()));
-        for i in 0..inputs.len() {
+        let mut dw = vec![0.0; n_players];
+        for i in 0..n_players {
             change = change
                 .max(rel(&p0[i], rec.pbar[i].as_ref()))
-                .max(rel_col(&s0[i], rec.sbar[i].as_ref()))
-                .max((w0[i] - rec.wbar[i]).abs() / rec.wbar[i].abs().max(1.0));
+                .max(rel_col(&s0[i], rec.sbar[i].as_ref()));
+            dw[i] = rec.wbar[i] - w0[i];
+            // With δ_i < 1, w̄ converges; with δ_i = 1 it grows by the stage cost at the rest
+            // point each step, so it is that increment that must settle.
+            change = change.max(if costs.players[i].discount < 1.0 {
+                dw[i].abs() / rec.wbar[i].abs().max(1.0)
+            } else {
+                (dw[i] - dw_prev[i]).abs() / dw[i].abs().max(1.0)
+            });
         }
+        dw_prev = dw;
         if change <= opts.tol {
-            let cost = x1.map(|x| (0..inputs.len()).map(|i| rec.value_at(i, x)).collect());
+            let unbounded: Vec<bool> = (0..n_players)
+                .map(|i| {
+                    costs.players[i].discount >= 1.0
+                        && dw_prev[i].abs() > opts.tol * rec.wbar[i].abs().max(1.0)
+                })
+                .collect();
+            let cost = x1
+                .filter(|_| !unbounded.iter().any(|&u| u))
+                .map(|x| (0..n_players).map(|i| rec.value_at(i, x)).collect());
             return Ok(KnownInfinite {
                 k: mat_to_rows(rec.k()),
                 l: rec.l().iter().copied().collect(),
                 cost,
+                unbounded,
                 iterations: it,
                 change,
             });

@@ -24,7 +24,7 @@ pub struct KnownArgs {
     #[arg(long)]
     pub infinite: bool,
     /// Convergence tolerance of the infinite-horizon iteration.
-    #[arg(long, default_value_t = 1e-12)]
+    #[arg(long, default_value_t = 1e-12, allow_negative_numbers = true)]
     pub tol: f64,
     /// Iteration limit of the infinite-horizon iteration.
     #[arg(long, default_value_t = 100_000)]

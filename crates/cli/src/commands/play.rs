@@ -24,7 +24,7 @@ pub struct PlayArgs {
     #[arg(long, default_value_t = 1_000_000)]
     pub max_steps: usize,
     /// H̄ counts as singular above this condition number κ₁.
-    #[arg(long, default_value_t = 1e12)]
+    #[arg(long, default_value_t = 1e12, allow_negative_numbers = true)]
     pub max_condition: f64,
     #[command(flatten)]
     /// How the data are judged.
@@ -58,7 +58,19 @@ pub fn run(a: PlayArgs) -> Result<(), CliError> {
         ));
     }
     let opts = a.data.rank_options()?;
-    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, t_max, &opts)?;
+    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, t_max, &opts).map_err(|e| {
+        super::horizon_arg(
+            &format!(
+                "--horizons {}",
+                a.horizons
+                    .iter()
+                    .map(|t| t.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            ),
+            e,
+        )
+    })?;
     let (z0, _) = initial_window(&game, &pred, &a.data)?;
     let result: Play = play(
         &pred,

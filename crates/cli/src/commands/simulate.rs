@@ -22,7 +22,7 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
     /// Inputs are drawn uniformly from [−RANGE, RANGE].
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     pub range: f64,
     /// State at the start of the initial window (x_{−T_ini+1}), comma separated; default zero.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]

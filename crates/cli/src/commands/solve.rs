@@ -19,7 +19,7 @@ pub struct SolveArgs {
     #[arg(long)]
     pub horizon: usize,
     /// H̃_t counts as singular above this condition number κ₁.
-    #[arg(long, default_value_t = 1e12)]
+    #[arg(long, default_value_t = 1e12, allow_negative_numbers = true)]
     pub max_condition: f64,
     /// Also print P^i_1, S^i_1, w^i_1.
     #[arg(long)]
@@ -60,7 +60,8 @@ pub fn run(a: SolveArgs) -> Result<(), CliError> {
         t_ini: game.t_ini,
         t_max: a.horizon,
     };
-    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, a.horizon, &opts)?;
+    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, a.horizon, &opts)
+        .map_err(|e| super::horizon_arg(&format!("--horizon {}", a.horizon), e))?;
     let (z0, residual) = initial_window(&game, &pred, &a.data)?;
     super::admit_solver(&dims, 1, &a.data)?;
     let settings = SolverSettings {

@@ -42,7 +42,7 @@ pub struct SweepSettings {
     #[arg(long, value_enum, default_value = "window")]
     pub method: MethodArg,
     /// ε of the convergence test max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ ≤ ε.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
     pub tol: f64,
     /// M, the closed-loop steps per horizon.
     #[arg(long, default_value_t = 1000)]
@@ -51,7 +51,7 @@ pub struct SweepSettings {
     #[arg(long, default_value_t = 10_000_000)]
     pub max_steps: usize,
     /// H̃_t counts as singular above this condition number κ₁.
-    #[arg(long, default_value_t = 1e12)]
+    #[arg(long, default_value_t = 1e12, allow_negative_numbers = true)]
     pub max_condition: f64,
 }
 
@@ -104,7 +104,8 @@ pub fn compute(
         )));
     }
     let opts = data.rank_options()?;
-    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, t_max, &opts)?;
+    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, t_max, &opts)
+        .map_err(|e| super::horizon_arg(&format!("--t-max {t_max}"), e))?;
     if a.method == MethodArg::Backward {
         let dims = ddgame_backward::Dims {
             inputs: game.players.iter().map(|p| p.inputs).collect(),
@@ -186,7 +187,7 @@ pub fn horizon_error(e: ddgame_horizon::HorizonError) -> CliError {
                 | ddgame_backward::BackwardError::NotConvex { .. },
             ..
         }
-        | H::Window(_) => CliError::numerical(e.to_string()),
+        | H::Window { .. } => CliError::numerical(e.to_string()),
         _ => CliError::input(e.to_string()),
     }
 }
