@@ -28,9 +28,14 @@ figures:
 testdata:
     cargo run --release -p ddgame-cli -- simulate testdata/paper/system.json --lengths 500 --seed 1 --range 5 --initial-state=-1,-1,-1 --keep-initial-inputs -o testdata/paper/problem.json
 
-# Criterion benchmarks.
-bench:
-    cargo bench -p ddgame-benches
+# Criterion benchmarks (every group, about 10 minutes; `just bench --bench sweeps` for one file).
+bench *ARGS:
+    cargo bench -p ddgame-benches {{ARGS}}
+
+# Run the whole benchmark suite, the target ratios, the numpy comparison and the memory
+# measurements, and rewrite docs/benchmarks.md with the numbers.
+bench-report *ARGS:
+    python3 benches/report.py {{ARGS}}
 
 # Run every fuzz target for SECONDS each (nightly toolchain and cargo-fuzz).
 fuzz SECONDS="600":

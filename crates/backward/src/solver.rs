@@ -8,7 +8,7 @@ use faer::linalg::lu::partial_pivoting as lu;
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::reborrow::*;
-use faer::{Accum, Col, ColRef, Mat, MatMut, MatRef, Par};
+use faer::{unzip, zip, Accum, Col, ColRef, Mat, MatMut, MatRef, Par};
 use serde::{Deserialize, Serialize};
 
 use crate::equilibrium::{stage, Equilibrium, PlayerValue};
@@ -139,8 +139,11 @@ pub struct Solver {
     dims: Dims,
     offsets: Vec<usize>,
     settings: SolverSettings,
-    /// Lower triangle of P^i (the leading d_t × d_t block is live).
+    /// Lower triangle of P^i up to a factor: P^i = scale_i · p[i] (the leading d_t × d_t block
+    /// is live). The factor carries the discount δ_i of each stage, so that the update
+    /// P^i_t = δ_i P^i_11 + (product) never needs a separate pass over the triangle.
     p: Vec<Mat<f64>>,
+    scale: Vec<f64>,
     s: Vec<Col<f64>>,
     w: Vec<f64>,
     /// K_t for t = 1..T_max (m × d_{t−1} each) and L_t as the columns of `l`.
@@ -195,6 +198,7 @@ impl Solver {
             offsets,
             settings,
             p: (0..n).map(|_| Mat::zeros(d_max, d_max)).collect(),
+            scale: vec![1.0; n],
             s: (0..n).map(|_| Col::zeros(d_max)).collect(),
             w: vec![0.0; n],
             k: (1..=dims.t_max).map(|t| Mat::zeros(m, dims.d(t))).collect(),
@@ -353,15 +357,25 @@ impl Solver {
         for (i, pl) in costs.players.iter().enumerate() {
             let (o, mi, delta) = (self.offsets[i], pl.inputs, pl.discount);
             let pi = self.p[i].as_ref();
+            // δ_i P^i_{t+1} = δ_i scale_i · (stored triangle).
+            let dp = delta * self.scale[i];
             let l_t = pl.reference.at(t).expect("reference length checked");
+            // g̃ rows: −(G_tᵀQ^iG_t)_{u^i, ..d} − δ (P^i_{t+1})_{u^i, ..d}, column by column.
+            let rhs_i = self.rhs.get_mut(o..o + mi, ..d);
+            if last {
+                zip!(rhs_i, vg.rb().get(o..o + mi, ..d)).for_each(|unzip!(r, v)| *r = -*v);
+            } else {
+                zip!(
+                    rhs_i,
+                    vg.rb().get(o..o + mi, ..d),
+                    pi.get(d + o..d + o + mi, ..d)
+                )
+                .for_each(|unzip!(r, v, q)| *r = -*v - dp * *q);
+            }
             for r in o..o + mi {
                 for c in 0..m {
                     let p22 = if last { 0.0 } else { sym(pi, d + r, d + c) };
-                    self.h[(r, c)] = vg[(r, d + c)] + delta * p22;
-                }
-                for c in 0..d {
-                    let p21 = if last { 0.0 } else { pi[(d + r, c)] };
-                    self.rhs[(r, c)] = -vg[(r, c)] - delta * p21;
+                    self.h[(r, c)] = vg[(r, d + c)] + dp * p22;
                 }
                 let s2 = if last { 0.0 } else { self.s[i][d + r] };
                 let vl: f64 = (0..p).map(|k| self.v[(r, k)] * l_t[k]).sum();
@@ -445,6 +459,7 @@ impl Solver {
         // 4. Value updates per player.
         for (i, pl) in costs.players.iter().enumerate() {
             let delta = pl.discount;
+            let dp = delta * self.scale[i];
             let l_ref = pl.reference.at(t).expect("reference length checked");
             // M^i = R^i + δ P^i_22 (full, symmetric).
             for r in 0..m {
@@ -454,7 +469,7 @@ impl Solver {
                     } else {
                         sym(self.p[i].as_ref(), d + r, d + c)
                     };
-                    self.m_i[(r, c)] = delta * p22;
+                    self.m_i[(r, c)] = dp * p22;
                 }
             }
             for (j, rij) in pl.r.iter().enumerate() {
@@ -500,25 +515,23 @@ impl Solver {
 
             // S^i_t (eq. 1-4), in place over S^i_1: δ(S_1 + P_21ᵀ L) + Ĝᵀ Qe + Kᵀ a.
             {
-                let ghat = self.lhs.get(..p, ..d);
-                let pi = self.p[i].as_ref();
-                let s = &mut self.s[i];
-                for c in 0..d {
-                    let mut acc = 0.0;
-                    for k in 0..p {
-                        acc += ghat[(k, c)] * self.qe[k];
-                    }
-                    for r in 0..m {
-                        acc += k_t[(r, c)] * self.a[r];
-                    }
+                let qe = contiguous(self.qe.as_ref());
+                let a = contiguous(self.a.as_ref());
+                let l = contiguous(l_t);
+                let (lhs, pi, kt) = (&self.lhs, &self.p[i], &self.k[t - 1]);
+                let s = self.s[i]
+                    .as_mut()
+                    .try_as_col_major_mut()
+                    .expect("contiguous")
+                    .as_slice_mut();
+                for (c, sc) in s[..d].iter_mut().enumerate() {
+                    let mut acc = dot_slices(&lhs.col_as_slice(c)[..p], qe);
+                    acc += dot_slices(kt.col_as_slice(c), a);
                     if !last {
-                        let mut p12l = 0.0;
-                        for r in 0..m {
-                            p12l += pi[(d + r, c)] * l_t[r];
-                        }
-                        acc += delta * (s[c] + p12l);
+                        let p12l = dot_slices(&pi.col_as_slice(c)[d..d + m], l);
+                        acc += delta * *sc + dp * p12l;
                     }
-                    s[c] = acc;
+                    *sc = acc;
                 }
             }
 
@@ -528,12 +541,8 @@ impl Solver {
                 let (top, mut z) = self.lhs.get_mut(.., ..d).split_at_row_mut(p + m);
                 matmul(z.rb_mut(), Accum::Replace, &self.m_i, k_t, 0.5, par);
                 if !last {
-                    let pi = self.p[i].as_ref();
-                    for c in 0..d {
-                        for r in 0..m {
-                            z[(r, c)] += delta * pi[(d + r, c)];
-                        }
-                    }
+                    let p21 = self.p[i].get(d..d + m, ..d);
+                    zip!(z.rb_mut(), p21).for_each(|unzip!(z, q)| *z += dp * *q);
                 }
                 self.rhs_p.get_mut(p..p + m, ..d).copy_from(z.rb());
                 matmul(
@@ -546,23 +555,33 @@ impl Solver {
                 );
             }
 
-            // P^i_t = δ P_11 + lower([Ĝ; K; Z]ᵀ [QĜ; Z; K]) (eq. 1-3), in place.
+            // P^i_t = δ P_11 + lower([Ĝ; K; Z]ᵀ [QĜ; Z; K]) (eq. 1-3), in place. With
+            // P^i_{t+1} = scale · stored, P^i_t = (δ scale) · (stored_11 + product / (δ scale)):
+            // one triangular product accumulates into the stored triangle and the factor takes
+            // δ, so the triangle is never rescaled in a separate pass. At t = T (P_{T+1} = 0)
+            // the product replaces the triangle. Should the factor leave [2^-500, 2^500], the
+            // triangle absorbs it once.
             let mut p11 = self.p[i].get_mut(..d, ..d);
-            // Accumulate into the scaled triangle (zeroed at t = T, where P_{T+1} = 0).
-            if last {
-                scale_lower(p11.rb_mut(), 0.0);
-            } else if delta != 1.0 {
-                scale_lower(p11.rb_mut(), delta);
-            }
+            let (accum, alpha) = if last {
+                self.scale[i] = 1.0;
+                (Accum::Replace, 1.0)
+            } else if (SCALE_MIN..=SCALE_MAX).contains(&dp) {
+                self.scale[i] = dp;
+                (Accum::Add, 1.0 / dp)
+            } else {
+                scale_lower(p11.rb_mut(), dp);
+                self.scale[i] = 1.0;
+                (Accum::Add, 1.0)
+            };
             triangular::matmul(
                 p11,
                 BlockStructure::TriangularLower,
-                Accum::Add,
+                accum,
                 self.lhs.get(.., ..d).transpose(),
                 BlockStructure::Rectangular,
                 self.rhs_p.get(.., ..d),
                 BlockStructure::Rectangular,
-                1.0,
+                alpha,
                 par,
             );
         }
@@ -641,14 +660,15 @@ impl Solver {
                 quad += 2.0 * p[(r, c)] * u0[r] * u0[c];
             }
         }
-        0.5 * quad + (0..d).map(|c| s[c] * u0[c]).sum::<f64>() + self.w[player]
+        0.5 * self.scale[player] * quad + (0..d).map(|c| s[c] * u0[c]).sum::<f64>() + self.w[player]
     }
 
     /// P^i_1 (full, symmetric), S^i_1, w^i_1 of the last solve.
     pub fn value(&self, player: usize) -> (Mat<f64>, Col<f64>, f64) {
         let d = self.dims.d(1);
         let p = self.p[player].as_ref();
-        let full = Mat::from_fn(d, d, |r, c| sym(p, r, c));
+        let scale = self.scale[player];
+        let full = Mat::from_fn(d, d, |r, c| scale * sym(p, r, c));
         (full, self.s[player].get(..d).to_owned(), self.w[player])
     }
 
@@ -686,17 +706,18 @@ fn sym(a: MatRef<'_, f64>, r: usize, c: usize) -> f64 {
     }
 }
 
-/// Multiplies the lower triangle by `by` (`by = 0` clears it, whatever it held).
+/// Range of the factor `scale_i` of the stored P^i (2^-500 … 2^500): far from under- and
+/// overflow of f64 for anything the triangle holds.
+const SCALE_MIN: f64 = 3.054936363499605e-151;
+const SCALE_MAX: f64 = 3.273390607896142e150;
+
+/// Multiplies the lower triangle by `by`.
 fn scale_lower(mut a: MatMut<'_, f64>, by: f64) {
     let n = a.nrows();
     for c in 0..a.ncols() {
-        let mut col = a.rb_mut().col_mut(c).subrows_mut(c, n - c);
-        if by == 0.0 {
-            col.fill(0.0);
-        } else {
-            for x in col.iter_mut() {
-                *x *= by;
-            }
+        let col = a.rb_mut().col_mut(c).subrows_mut(c, n - c);
+        for x in col.iter_mut() {
+            *x *= by;
         }
     }
 }
@@ -705,6 +726,17 @@ fn norm_1(a: MatRef<'_, f64>) -> f64 {
     (0..a.ncols())
         .map(|c| a.col(c).iter().map(|x| x.abs()).sum::<f64>())
         .fold(0.0, f64::max)
+}
+
+/// The entries of a column with unit stride (every column of a `Mat`, and `Col`s, have it).
+fn contiguous(a: ColRef<'_, f64>) -> &[f64] {
+    a.try_as_col_major().expect("contiguous column").as_slice()
+}
+
+/// Σ a_k b_k over the shorter of the two, in order.
+#[inline]
+fn dot_slices(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0, |acc, (x, y)| acc + x * y)
 }
 
 fn dot(a: ColRef<'_, f64>, b: ColRef<'_, f64>) -> f64 {

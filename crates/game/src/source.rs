@@ -320,10 +320,19 @@ fn open(path: &Path, name: &str) -> Result<(File, u64), GameError> {
 // Delimited text
 
 fn read_text(path: &Path, name: &str) -> Result<Table, GameError> {
-    let (mut file, len) = open(path, name)?;
+    let (file, len) = open(path, name)?;
     let mut bytes = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
-    file.read_to_end(&mut bytes)
+    // The length checked by `open` is what the file system said; a pipe or a device says 0
+    // and a growing file says less than it holds, so the read itself is bounded too.
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
         .map_err(|e| whole_file(name, format!("cannot read {}: {e}", path.display())))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(whole_file(
+            name,
+            format!("file holds more than the {MAX_FILE_BYTES} bytes allowed"),
+        ));
+    }
     let text = match String::from_utf8(bytes) {
         Ok(text) => text,
         Err(e) => {

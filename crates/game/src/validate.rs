@@ -2,105 +2,22 @@
 
 use faer::{MatRef, Side};
 
-use crate::{Game, GameError, Reference};
+use crate::{Game, GameError, Player, Reference};
 
 /// Relative tolerance of the symmetry test: |a_ij − a_ji| ≤ SYMMETRY_TOL · max(1, max|a|).
 pub const SYMMETRY_TOL: f64 = 1e-10;
 /// Q^i counts as positive semidefinite when λ_min ≥ −PSD_TOL · max(1, ‖Q‖_max).
 pub const PSD_TOL: f64 = 1e-10;
 
+fn inv(field: impl Into<String>, message: impl Into<String>) -> GameError {
+    GameError::invalid(field, message)
+}
+
 pub(crate) fn validate(g: &Game) -> Result<(), GameError> {
-    fn inv(field: impl Into<String>, message: impl Into<String>) -> GameError {
-        GameError::invalid(field, message)
-    }
-    if g.t_ini < 1 {
-        return Err(inv("t_ini", "must be at least 1"));
-    }
-    if g.players.is_empty() {
-        return Err(inv("players", "at least one player is needed"));
-    }
-    let n_players = g.players.len();
+    players(g.t_ini, &g.players)?;
     let p = g.players[0].q.nrows();
-    if p == 0 {
-        return Err(inv(
-            "players[0].q",
-            "is empty; Q^i is p × p with p ≥ 1 outputs",
-        ));
-    }
     let sizes: Vec<usize> = g.players.iter().map(|pl| pl.inputs).collect();
-    for (i, pl) in g.players.iter().enumerate() {
-        let f = |name: &str| format!("players[{i}].{name}");
-        if pl.inputs == 0 {
-            return Err(inv(f("inputs"), "must be at least 1"));
-        }
-        square(&f("q"), pl.q.as_ref(), p)?;
-        finite(&f("q"), pl.q.as_ref())?;
-        symmetric(&f("q"), pl.q.as_ref())?;
-        let lmin =
-            pl.q.self_adjoint_eigenvalues(Side::Lower)
-                .map_err(|_| inv(f("q"), "eigenvalues could not be computed"))?[0];
-        if lmin < -PSD_TOL * pl.q.norm_max().max(1.0) {
-            return Err(inv(
-                f("q"),
-                format!("is not positive semidefinite (smallest eigenvalue {lmin:.3e})"),
-            ));
-        }
-        if pl.r.len() != n_players {
-            return Err(inv(
-                f("r"),
-                format!(
-                    "has {} matrices, expected one per player ({n_players})",
-                    pl.r.len()
-                ),
-            ));
-        }
-        for (j, rij) in pl.r.iter().enumerate() {
-            let field = format!("players[{i}].r[{j}]");
-            square(&field, rij.as_ref(), sizes[j])?;
-            finite(&field, rij.as_ref())?;
-            symmetric(&field, rij.as_ref())?;
-        }
-        if pl.r[i].llt(Side::Lower).is_err() {
-            return Err(inv(
-                format!("players[{i}].r[{i}]"),
-                "R^ii must be positive definite",
-            ));
-        }
-        if !(pl.discount > 0.0 && pl.discount <= 1.0) {
-            return Err(inv(
-                f("discount"),
-                format!("is {}, must satisfy 0 < discount ≤ 1", pl.discount),
-            ));
-        }
-        match &pl.reference {
-            Reference::Constant(l) => {
-                if l.nrows() != p {
-                    return Err(inv(
-                        f("reference"),
-                        format!("has {} entries, expected p = {p}", l.nrows()),
-                    ));
-                }
-                if !l.iter().all(|x| x.is_finite()) {
-                    return Err(inv(f("reference"), "contains a non-finite number"));
-                }
-            }
-            Reference::PerStage(l) => {
-                if l.ncols() == 0 {
-                    return Err(inv(
-                        f("reference"),
-                        "a per-stage reference needs at least one stage",
-                    ));
-                }
-                if l.nrows() != p {
-                    return Err(inv(
-                        f("reference"),
-                        format!("stages have {} entries, expected p = {p}", l.nrows()),
-                    ));
-                }
-                finite(&f("reference"), l.as_ref())?;
-            }
-        }
-    }
+    // Each m_i is the order of an R^{ii} held in memory (checked above): the sum cannot overflow.
     let m: usize = sizes.iter().sum();
     if g.data.is_empty() {
         return Err(inv("data", "at least one offline trajectory is needed"));
@@ -185,6 +102,102 @@ pub(crate) fn validate(g: &Game) -> Result<(), GameError> {
             }
             if !x1.iter().all(|x| x.is_finite()) {
                 return Err(inv("system.x1", "contains a non-finite number"));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The rules of T_ini and of the players alone (costs, discounts, references), which need no
+/// data. [`ProblemFile::into_game`](crate::problem::ProblemFile::into_game) checks them before it
+/// sizes any data matrix by m = Σ m_i: an `inputs` count is trusted only once R^{ii} of that
+/// order has been read, so an empty `u` cannot stand for a matrix of absurd width.
+pub(crate) fn players(t_ini: usize, players: &[Player]) -> Result<(), GameError> {
+    if t_ini < 1 {
+        return Err(inv("t_ini", "must be at least 1"));
+    }
+    if players.is_empty() {
+        return Err(inv("players", "at least one player is needed"));
+    }
+    let n_players = players.len();
+    let p = players[0].q.nrows();
+    if p == 0 {
+        return Err(inv(
+            "players[0].q",
+            "is empty; Q^i is p × p with p ≥ 1 outputs",
+        ));
+    }
+    let sizes: Vec<usize> = players.iter().map(|pl| pl.inputs).collect();
+    for (i, pl) in players.iter().enumerate() {
+        let f = |name: &str| format!("players[{i}].{name}");
+        if pl.inputs == 0 {
+            return Err(inv(f("inputs"), "must be at least 1"));
+        }
+        square(&f("q"), pl.q.as_ref(), p)?;
+        finite(&f("q"), pl.q.as_ref())?;
+        symmetric(&f("q"), pl.q.as_ref())?;
+        let lmin =
+            pl.q.self_adjoint_eigenvalues(Side::Lower)
+                .map_err(|_| inv(f("q"), "eigenvalues could not be computed"))?[0];
+        if lmin < -PSD_TOL * pl.q.norm_max().max(1.0) {
+            return Err(inv(
+                f("q"),
+                format!("is not positive semidefinite (smallest eigenvalue {lmin:.3e})"),
+            ));
+        }
+        if pl.r.len() != n_players {
+            return Err(inv(
+                f("r"),
+                format!(
+                    "has {} matrices, expected one per player ({n_players})",
+                    pl.r.len()
+                ),
+            ));
+        }
+        for (j, rij) in pl.r.iter().enumerate() {
+            let field = format!("players[{i}].r[{j}]");
+            square(&field, rij.as_ref(), sizes[j])?;
+            finite(&field, rij.as_ref())?;
+            symmetric(&field, rij.as_ref())?;
+        }
+        if pl.r[i].llt(Side::Lower).is_err() {
+            return Err(inv(
+                format!("players[{i}].r[{i}]"),
+                "R^ii must be positive definite",
+            ));
+        }
+        if !(pl.discount > 0.0 && pl.discount <= 1.0) {
+            return Err(inv(
+                f("discount"),
+                format!("is {}, must satisfy 0 < discount ≤ 1", pl.discount),
+            ));
+        }
+        match &pl.reference {
+            Reference::Constant(l) => {
+                if l.nrows() != p {
+                    return Err(inv(
+                        f("reference"),
+                        format!("has {} entries, expected p = {p}", l.nrows()),
+                    ));
+                }
+                if !l.iter().all(|x| x.is_finite()) {
+                    return Err(inv(f("reference"), "contains a non-finite number"));
+                }
+            }
+            Reference::PerStage(l) => {
+                if l.ncols() == 0 {
+                    return Err(inv(
+                        f("reference"),
+                        "a per-stage reference needs at least one stage",
+                    ));
+                }
+                if l.nrows() != p {
+                    return Err(inv(
+                        f("reference"),
+                        format!("stages have {} entries, expected p = {p}", l.nrows()),
+                    ));
+                }
+                finite(&f("reference"), l.as_ref())?;
             }
         }
     }

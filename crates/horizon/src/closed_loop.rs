@@ -40,6 +40,31 @@ pub fn closed_loop(
     let (m, p) = (w.m, w.p);
     let offsets = costs.input_offsets();
     let n = costs.players.len();
+    let d0 = z0.nrows();
+    // Row-major copies of the small matrices, so that the products of every step run over
+    // contiguous memory (the same sums in the same order as indexing entry by entry).
+    let rows = |a: MatRef<'_, f64>| -> Vec<f64> {
+        (0..a.nrows())
+            .flat_map(|r| (0..a.ncols()).map(move |c| a[(r, c)]))
+            .collect()
+    };
+    let (kr, gzr, gur) = (rows(k), rows(w.g_z.as_ref()), rows(w.g_u.as_ref()));
+    let qs: Vec<Vec<f64>> = costs.players.iter().map(|pl| rows(pl.q.as_ref())).collect();
+    let rs: Vec<Vec<Vec<f64>>> = costs
+        .players
+        .iter()
+        .map(|pl| pl.r.iter().map(|rij| rows(rij.as_ref())).collect())
+        .collect();
+    let refs: Vec<Vec<f64>> = costs
+        .players
+        .iter()
+        .map(|pl| {
+            let lref = pl.reference.constant().expect("constant reference");
+            (0..p).map(|a| lref[a]).collect()
+        })
+        .collect();
+    let lv: Vec<f64> = (0..m).map(|r| l[r]).collect();
+    let mut e = vec![0.0; p];
     let mut z = z0.to_owned();
     let mut acc = vec![0.0; n];
     let mut disc = vec![1.0; n];
@@ -48,31 +73,48 @@ pub fn closed_loop(
     let mut y = Col::<f64>::zeros(p);
     let mut done = 0;
     for step in 0..steps {
-        for r in 0..m {
-            u[r] = l[r] + (0..z.nrows()).map(|c| k[(r, c)] * z[c]).sum::<f64>();
-        }
-        for r in 0..p {
-            y[r] = (0..z.nrows()).map(|c| w.g_z[(r, c)] * z[c]).sum::<f64>()
-                + (0..m).map(|c| w.g_u[(r, c)] * u[c]).sum::<f64>();
+        {
+            let zs = contiguous(z.as_ref());
+            let us = u
+                .as_mut()
+                .try_as_col_major_mut()
+                .expect("contiguous")
+                .as_slice_mut();
+            for r in 0..m {
+                us[r] = lv[r] + dot(&kr[r * d0..(r + 1) * d0], zs);
+            }
+            let us = contiguous(u.as_ref());
+            let ys = y
+                .as_mut()
+                .try_as_col_major_mut()
+                .expect("contiguous")
+                .as_slice_mut();
+            for r in 0..p {
+                ys[r] = dot(&gzr[r * d0..(r + 1) * d0], zs) + dot(&gur[r * m..(r + 1) * m], us);
+            }
         }
         // A closed loop that has left the floating-point range has no more steps to show.
         if !(u.iter().all(|x| x.is_finite()) && y.iter().all(|x| x.is_finite())) {
             acc.iter_mut().for_each(|c| *c = f64::INFINITY);
             break;
         }
+        let (us, ys) = (contiguous(u.as_ref()), contiguous(y.as_ref()));
         for (i, pl) in costs.players.iter().enumerate() {
-            let lref = pl.reference.constant().expect("constant reference");
+            for a in 0..p {
+                e[a] = ys[a] - refs[i][a];
+            }
+            let q = &qs[i];
             let mut stage = 0.0;
             for a in 0..p {
                 for b in 0..p {
-                    stage += (y[a] - lref[a]) * pl.q[(a, b)] * (y[b] - lref[b]);
+                    stage += e[a] * q[a * p + b] * e[b];
                 }
             }
-            for (j, rij) in pl.r.iter().enumerate() {
-                let o = offsets[j];
-                for a in 0..rij.nrows() {
-                    for b in 0..rij.ncols() {
-                        stage += u[o + a] * rij[(a, b)] * u[o + b];
+            for (j, rij) in rs[i].iter().enumerate() {
+                let (o, mj) = (offsets[j], costs.players[j].inputs);
+                for a in 0..mj {
+                    for b in 0..mj {
+                        stage += us[o + a] * rij[a * mj + b] * us[o + b];
                     }
                 }
             }
@@ -99,6 +141,17 @@ pub fn closed_loop(
         steps: done,
     };
     (result, traj)
+}
+
+/// The entries of a column with unit stride.
+fn contiguous(a: ColRef<'_, f64>) -> &[f64] {
+    a.try_as_col_major().expect("contiguous").as_slice()
+}
+
+/// Σ a_k b_k in order (as `Iterator::sum` adds them).
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// ρ(Uᵀ (F + E K) U): the closed loop restricted to B_{T_ini}, which it leaves invariant.

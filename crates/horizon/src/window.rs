@@ -86,17 +86,18 @@ impl WindowDynamics {
     pub fn shift(&self, z: &mut Col<f64>, u: ColRef<'_, f64>, y: ColRef<'_, f64>) {
         let (m, p, t_ini) = (self.m, self.p, self.t_ini);
         let um = t_ini * m;
-        for r in 0..um - m {
-            z[r] = z[r + m];
-        }
+        let zs = z
+            .as_mut()
+            .try_as_col_major_mut()
+            .expect("contiguous")
+            .as_slice_mut();
+        zs.copy_within(m..um, 0);
         for j in 0..m {
-            z[um - m + j] = u[j];
+            zs[um - m + j] = u[j];
         }
-        for r in 0..(t_ini - 1) * p {
-            z[um + r] = z[um + r + p];
-        }
+        zs.copy_within(um + p..um + t_ini * p, um);
         for j in 0..p {
-            z[um + (t_ini - 1) * p + j] = y[j];
+            zs[um + (t_ini - 1) * p + j] = y[j];
         }
     }
 }
