@@ -80,7 +80,13 @@ pub struct Shape {
 impl Shape {
     /// A shape with n = min(6, T_ini·p) states, so that T_ini ≥ lag (generic systems have
     /// lag ⌈n/p⌉) and the data satisfy Assumption 1.
-    pub fn grid(players: usize, inputs_each: usize, outputs: usize, t_ini: usize, horizon: usize) -> Shape {
+    pub fn grid(
+        players: usize,
+        inputs_each: usize,
+        outputs: usize,
+        t_ini: usize,
+        horizon: usize,
+    ) -> Shape {
         Shape {
             players,
             inputs_each,
@@ -132,7 +138,10 @@ pub fn shaped(shape: Shape, seed: u64) -> (Prepared, u64) {
             return (prepared, s);
         }
     }
-    panic!("no seed in {seed}..{} gives a solvable game of {shape:?}", seed + 64);
+    panic!(
+        "no seed in {seed}..{} gives a solvable game of {shape:?}",
+        seed + 64
+    );
 }
 
 fn shaped_once(shape: Shape, seed: u64) -> Prepared {

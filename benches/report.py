@@ -501,11 +501,13 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
         w("(2 · 308² f64 of P^i) per worker.")
         w("")
 
-    w(NOTES)
+    w(notes())
     doc_path.write_text("\n".join(L) + "\n")
 
 
-NOTES = Path(__file__).with_name("report_notes.md").read_text() if Path(__file__).with_name("report_notes.md").exists() else ""
+def notes():
+    f = Path(__file__).with_name("report_notes.md")
+    return f.read_text() if f.exists() else ""
 
 
 def main():
@@ -513,7 +515,15 @@ def main():
     ap.add_argument("--skip-criterion", action="store_true")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=str(ROOT / "docs" / "benchmarks.md"))
+    ap.add_argument("--doc-only", action="store_true",
+                    help="rewrite the document from the last run's target/bench-report.json")
     a = ap.parse_args()
+    if a.doc_only:
+        r = json.load(open(TARGET / "bench-report.json"))
+        write(Path(a.out), r["machine"], r["criterion"], r.get("suite_seconds"), r["targets"],
+              r["numpy_kernel"], r["whole_process"], [tuple(x) for x in r["memory"]])
+        print(f"wrote {a.out}", file=sys.stderr)
+        return
     mach = machine()
     suite = None
     if not a.skip_criterion:
@@ -526,7 +536,7 @@ def main():
     print("whole process done", file=sys.stderr)
     mem = memory()
     print("memory done", file=sys.stderr)
-    json.dump({"machine": mach, "criterion": crit, "targets": targets, "numpy_kernel": kernel,
+    json.dump({"machine": mach, "suite_seconds": suite, "criterion": crit, "targets": targets, "numpy_kernel": kernel,
                "whole_process": proc, "memory": mem},
               open(TARGET / "bench-report.json", "w"), indent=1)
     write(Path(a.out), mach, crit, suite, targets, kernel, proc, mem)

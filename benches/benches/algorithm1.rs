@@ -27,7 +27,11 @@ fn paper_horizons(c: &mut Criterion) {
         let mut solver = prep.solver(t, SolverSettings::default());
         g.throughput(Throughput::Elements(solve_flops(solver.dims(), t) as u64));
         g.bench_function(BenchmarkId::from_parameter(t), |b| {
-            b.iter(|| solver.solve(black_box(&prep.pred), prep.costs(), t).unwrap())
+            b.iter(|| {
+                solver
+                    .solve(black_box(&prep.pred), prep.costs(), t)
+                    .unwrap()
+            })
         });
     }
     g.finish();
@@ -45,9 +49,15 @@ fn shape_grid(c: &mut Criterion) {
                     let shape = Shape::grid(n, mi, p, t_ini, GRID_T);
                     let (prep, _) = shaped(shape, 1);
                     let mut solver = prep.solver(GRID_T, SolverSettings::default());
-                    g.throughput(Throughput::Elements(solve_flops(solver.dims(), GRID_T) as u64));
+                    g.throughput(Throughput::Elements(
+                        solve_flops(solver.dims(), GRID_T) as u64
+                    ));
                     g.bench_function(BenchmarkId::from_parameter(shape.label()), |b| {
-                        b.iter(|| solver.solve(black_box(&prep.pred), prep.costs(), GRID_T).unwrap())
+                        b.iter(|| {
+                            solver
+                                .solve(black_box(&prep.pred), prep.costs(), GRID_T)
+                                .unwrap()
+                        })
                     });
                 }
             }
@@ -77,7 +87,11 @@ fn large_game(c: &mut Criterion) {
         );
         g.throughput(Throughput::Elements(solve_flops(solver.dims(), t) as u64));
         g.bench_function(name, |b| {
-            b.iter(|| solver.solve(black_box(&prep.pred), prep.costs(), t).unwrap())
+            b.iter(|| {
+                solver
+                    .solve(black_box(&prep.pred), prep.costs(), t)
+                    .unwrap()
+            })
         });
     }
     g.finish();
@@ -110,7 +124,16 @@ fn large_game(c: &mut Criterion) {
             });
             g.throughput(Throughput::Elements(full_product_flops(d, k) as u64));
             g.bench_function(BenchmarkId::new(format!("full_{name}"), d), |b| {
-                b.iter(|| matmul(dst.as_mut(), Accum::Add, lhs.transpose(), rhs.as_ref(), 1.0, par))
+                b.iter(|| {
+                    matmul(
+                        dst.as_mut(),
+                        Accum::Add,
+                        lhs.transpose(),
+                        rhs.as_ref(),
+                        1.0,
+                        par,
+                    )
+                })
             });
         }
     }

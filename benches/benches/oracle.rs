@@ -18,13 +18,20 @@ fn oracle(c: &mut Criterion) {
         .measurement_time(Duration::from_millis(500));
     for t in [50, 400] {
         g.bench_function(BenchmarkId::new("finite", t), |b| {
-            b.iter(|| finite_horizon(Dynamics::from(black_box(sys)), game.costs(), t, x1, 1e12).unwrap())
+            b.iter(|| {
+                finite_horizon(Dynamics::from(black_box(sys)), game.costs(), t, x1, 1e12).unwrap()
+            })
         });
     }
     g.bench_function("infinite", |b| {
         b.iter(|| {
-            infinite_horizon(Dynamics::from(black_box(sys)), game.costs(), x1, InfiniteOptions::default())
-                .unwrap()
+            infinite_horizon(
+                Dynamics::from(black_box(sys)),
+                game.costs(),
+                x1,
+                InfiniteOptions::default(),
+            )
+            .unwrap()
         })
     });
     g.finish();

@@ -7,9 +7,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
 use ddgame_benches::{paper_data, qr_flops};
-use ddgame_hankel::{
-    hankel_transposed, Predictors, RankOptions, RankReport, RowLayout, Tolerance,
-};
+use ddgame_hankel::{hankel_transposed, Predictors, RankOptions, RankReport, RowLayout, Tolerance};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::qr::no_pivoting::factor as qr;
 use faer::{Mat, Par};
@@ -30,7 +28,9 @@ fn one_qr_vs_svd_per_stage(c: &mut Criterion) {
         b.iter(|| Predictors::new(black_box(&data), T_INI, 100, &opts).unwrap())
     });
     g.bench_function("per_stage_svd", |b| {
-        b.iter(|| Predictors::per_stage_svd(black_box(&data), T_INI, 100, Tolerance::Default).unwrap())
+        b.iter(|| {
+            Predictors::per_stage_svd(black_box(&data), T_INI, 100, Tolerance::Default).unwrap()
+        })
     });
     g.finish();
 }
@@ -60,7 +60,13 @@ fn data_layer_scaling(c: &mut Criterion) {
             });
             g.throughput(Throughput::Elements((cols * WIDTH * depth) as u64));
             g.bench_function(BenchmarkId::new("hankel", &id), |b| {
-                b.iter(|| hankel_transposed(black_box(&data), depth, RowLayout::PastFuture { t_ini: T_INI }))
+                b.iter(|| {
+                    hankel_transposed(
+                        black_box(&data),
+                        depth,
+                        RowLayout::PastFuture { t_ini: T_INI },
+                    )
+                })
             });
         }
     }
@@ -72,8 +78,20 @@ pub fn thin_qr(mut a: Mat<f64>, par: Par) -> Mat<f64> {
     let (rows, cols) = a.shape();
     let bs = qr::recommended_block_size::<f64>(rows, cols);
     let mut hh = Mat::<f64>::zeros(bs, rows.min(cols));
-    let mut mem = MemBuffer::new(qr::qr_in_place_scratch::<f64>(rows, cols, bs, par, Default::default()));
-    qr::qr_in_place(a.as_mut(), hh.as_mut(), par, MemStack::new(&mut mem), Default::default());
+    let mut mem = MemBuffer::new(qr::qr_in_place_scratch::<f64>(
+        rows,
+        cols,
+        bs,
+        par,
+        Default::default(),
+    ));
+    qr::qr_in_place(
+        a.as_mut(),
+        hh.as_mut(),
+        par,
+        MemStack::new(&mut mem),
+        Default::default(),
+    );
     a
 }
 
@@ -111,7 +129,13 @@ fn million_samples(c: &mut Criterion) {
     });
     g.throughput(Throughput::Elements((cols * WIDTH * depth) as u64));
     g.bench_function("hankel", |b| {
-        b.iter(|| hankel_transposed(black_box(&data), depth, RowLayout::PastFuture { t_ini: T_INI }))
+        b.iter(|| {
+            hankel_transposed(
+                black_box(&data),
+                depth,
+                RowLayout::PastFuture { t_ini: T_INI },
+            )
+        })
     });
     g.finish();
 }

@@ -27,8 +27,14 @@ fn gains(c: &mut Criterion) {
         g.throughput(Throughput::Elements(sweep_flops(&short, t_max)));
         g.bench_function(BenchmarkId::new("backward", t_max), |b| {
             b.iter(|| {
-                backward_gains(black_box(&short.pred), short.costs(), t_max, SolverSettings::default(), None)
-                    .unwrap()
+                backward_gains(
+                    black_box(&short.pred),
+                    short.costs(),
+                    t_max,
+                    SolverSettings::default(),
+                    None,
+                )
+                .unwrap()
             })
         });
     }
@@ -68,7 +74,16 @@ fn full_sweep(c: &mut Criterion) {
                 ..SweepOptions::new(t_max)
             };
             g.bench_function(BenchmarkId::new(name, t_max), |b| {
-                b.iter(|| sweep(black_box(&prep.pred), prep.costs(), z0.as_ref(), &opts, None).unwrap())
+                b.iter(|| {
+                    sweep(
+                        black_box(&prep.pred),
+                        prep.costs(),
+                        z0.as_ref(),
+                        &opts,
+                        None,
+                    )
+                    .unwrap()
+                })
             });
         }
     }
@@ -79,7 +94,15 @@ fn threads(c: &mut Criterion) {
     let prep = paper(500, 164);
     let pools: Vec<_> = [1, 2]
         .iter()
-        .map(|&k| (k, rayon::ThreadPoolBuilder::new().num_threads(k).build().unwrap()))
+        .map(|&k| {
+            (
+                k,
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(k)
+                    .build()
+                    .unwrap(),
+            )
+        })
         .collect();
     let mut g = c.benchmark_group("backward_threads");
     g.sample_size(10)
@@ -91,8 +114,14 @@ fn threads(c: &mut Criterion) {
             g.bench_function(BenchmarkId::new(format!("{k}thread"), t_max), |b| {
                 b.iter(|| {
                     pool.install(|| {
-                        backward_gains(black_box(&prep.pred), prep.costs(), t_max, SolverSettings::default(), None)
-                            .unwrap()
+                        backward_gains(
+                            black_box(&prep.pred),
+                            prep.costs(),
+                            t_max,
+                            SolverSettings::default(),
+                            None,
+                        )
+                        .unwrap()
                     })
                 })
             });

@@ -35,11 +35,18 @@ fn main() {
         .position(|a| a == "--rounds")
         .map(|i| args[i + 1].parse().unwrap())
         .unwrap_or(3);
-    for case in args.iter().filter(|a| !a.starts_with("--") && a.parse::<usize>().is_err()) {
+    for case in args
+        .iter()
+        .filter(|a| !a.starts_with("--") && a.parse::<usize>().is_err())
+    {
         let t = match case.as_str() {
             "solve-paper-50" | "solve-paper-150" | "solve-paper-400" => {
                 let t: usize = case.rsplit('-').next().unwrap().parse().unwrap();
-                let prep = if t > 164 { paper(2000, 400) } else { paper(500, 164) };
+                let prep = if t > 164 {
+                    paper(2000, 400)
+                } else {
+                    paper(500, 164)
+                };
                 let mut s = prep.solver(t, SolverSettings::default());
                 let reps = (400_000 / (t * t)).max(1);
                 best(rounds, reps, || {
@@ -48,8 +55,18 @@ fn main() {
             }
             "solve-large" | "solve-large-par" => {
                 let (prep, _) = shaped(LARGE, 1);
-                let par = if case.ends_with("par") { Par::rayon(2) } else { Par::Seq };
-                let mut s = prep.solver(LARGE.horizon, SolverSettings { par, ..Default::default() });
+                let par = if case.ends_with("par") {
+                    Par::rayon(2)
+                } else {
+                    Par::Seq
+                };
+                let mut s = prep.solver(
+                    LARGE.horizon,
+                    SolverSettings {
+                        par,
+                        ..Default::default()
+                    },
+                );
                 best(rounds, 1, || {
                     black_box(s.solve(&prep.pred, prep.costs(), LARGE.horizon).unwrap());
                 })
@@ -65,14 +82,23 @@ fn main() {
             "backward-50" | "backward-150" | "backward-150-1t" => {
                 let t: usize = case.split('-').nth(1).unwrap().parse().unwrap();
                 let k = if case.ends_with("1t") { 1 } else { 2 };
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(k).build().unwrap();
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(k)
+                    .build()
+                    .unwrap();
                 let prep = paper(500, 164);
                 let reps = if t == 50 { 20 } else { 1 };
                 best(rounds, reps, || {
                     pool.install(|| {
                         black_box(
-                            ddgame_horizon::backward_gains(&prep.pred, prep.costs(), t, SolverSettings::default(), None)
-                                .unwrap(),
+                            ddgame_horizon::backward_gains(
+                                &prep.pred,
+                                prep.costs(),
+                                t,
+                                SolverSettings::default(),
+                                None,
+                            )
+                            .unwrap(),
                         );
                     })
                 })
@@ -82,13 +108,18 @@ fn main() {
                 let z0 = prep.z0.clone().unwrap();
                 let opts = ddgame_horizon::SweepOptions::new(50);
                 best(rounds, 5, || {
-                    black_box(ddgame_horizon::sweep(&prep.pred, prep.costs(), z0.as_ref(), &opts, None).unwrap());
+                    black_box(
+                        ddgame_horizon::sweep(&prep.pred, prep.costs(), z0.as_ref(), &opts, None)
+                            .unwrap(),
+                    );
                 })
             }
             "window-164" => {
                 let prep = paper(500, 164);
                 best(rounds, 200, || {
-                    black_box(ddgame_horizon::window_gains(&prep.pred, prep.costs(), 164, 1e12).unwrap());
+                    black_box(
+                        ddgame_horizon::window_gains(&prep.pred, prep.costs(), 164, 1e12).unwrap(),
+                    );
                 })
             }
             "predictors-paper" => {
@@ -102,7 +133,15 @@ fn main() {
                 let sys = game.system.as_ref().unwrap();
                 let x1 = sys.x1.as_ref().map(|x| x.as_ref());
                 best(rounds, 20, || {
-                    black_box(infinite_horizon(Dynamics::from(sys), game.costs(), x1, InfiniteOptions::default()).unwrap());
+                    black_box(
+                        infinite_horizon(
+                            Dynamics::from(sys),
+                            game.costs(),
+                            x1,
+                            InfiniteOptions::default(),
+                        )
+                        .unwrap(),
+                    );
                 })
             }
             other => panic!("unknown case {other}"),

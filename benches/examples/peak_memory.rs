@@ -19,13 +19,21 @@ fn main() {
         "large-solve" => {
             let (prep, _) = shaped(LARGE, 1);
             let mut solver = prep.solver(LARGE.horizon, SolverSettings::default());
-            solver.solve(&prep.pred, prep.costs(), LARGE.horizon).unwrap();
+            solver
+                .solve(&prep.pred, prep.costs(), LARGE.horizon)
+                .unwrap();
             println!("K_1 norm {:.6e}", solver.k(1).norm_l2());
         }
         "backward-150" => {
             let prep = paper(500, 150);
-            let g = ddgame_horizon::backward_gains(&prep.pred, prep.costs(), 150, SolverSettings::default(), None)
-                .unwrap();
+            let g = ddgame_horizon::backward_gains(
+                &prep.pred,
+                prep.costs(),
+                150,
+                SolverSettings::default(),
+                None,
+            )
+            .unwrap();
             println!("K_1(150) norm {:.6e}", g.k[149].norm_l2());
         }
         "data-1e6" => {
@@ -38,7 +46,9 @@ fn main() {
             println!("G_48 norm {:.6e}", pred.g(48).norm_l2());
         }
         _ => {
-            eprintln!("usage: peak_memory fixture-large|large-solve|backward-150|data-1e6|predictors-1e6");
+            eprintln!(
+                "usage: peak_memory fixture-large|large-solve|backward-150|data-1e6|predictors-1e6"
+            );
             std::process::exit(2);
         }
     }

@@ -44,14 +44,27 @@ fn pair<A, B>(
 fn idle_cores(ms: u64) -> f64 {
     fn read() -> Option<(u64, u64, usize)> {
         let stat = std::fs::read_to_string("/proc/stat").ok()?;
-        let cores = stat.lines().filter(|l| l.starts_with("cpu") && !l.starts_with("cpu ")).count();
-        let f: Vec<u64> = stat.lines().next()?.split_whitespace().skip(1).filter_map(|x| x.parse().ok()).collect();
+        let cores = stat
+            .lines()
+            .filter(|l| l.starts_with("cpu") && !l.starts_with("cpu "))
+            .count();
+        let f: Vec<u64> = stat
+            .lines()
+            .next()?
+            .split_whitespace()
+            .skip(1)
+            .filter_map(|x| x.parse().ok())
+            .collect();
         let idle = f.get(3)? + f.get(4).copied().unwrap_or(0);
         Some((idle, f.iter().take(8).sum(), cores))
     }
-    let Some((i0, t0, n)) = read() else { return f64::NAN };
+    let Some((i0, t0, n)) = read() else {
+        return f64::NAN;
+    };
     std::thread::sleep(std::time::Duration::from_millis(ms));
-    let Some((i1, t1, _)) = read() else { return f64::NAN };
+    let Some((i1, t1, _)) = read() else {
+        return f64::NAN;
+    };
     if t1 == t0 {
         return f64::NAN;
     }
@@ -63,7 +76,7 @@ fn wait_quiet(max_s: u64) -> f64 {
     let start = Instant::now();
     loop {
         let idle = idle_cores(250);
-        if !(idle < 1.8) || start.elapsed().as_secs() >= max_s {
+        if idle.is_nan() || idle >= 1.8 || start.elapsed().as_secs() >= max_s {
             return idle;
         }
     }
@@ -96,7 +109,11 @@ fn cpu_timed<R>(f: impl FnOnce() -> R) -> (f64, f64, f64) {
         .iter()
         .map(|(tid, &ns)| (ns - before.get(tid).copied().unwrap_or(0)) as f64 * 1e-9)
         .collect();
-    (wall, deltas.iter().sum(), deltas.iter().cloned().fold(0.0, f64::max))
+    (
+        wall,
+        deltas.iter().sum(),
+        deltas.iter().cloned().fold(0.0, f64::max),
+    )
 }
 
 fn report(name: &str, what: &str, a: f64, b: f64, ratio: f64, target: &str, pass: bool) {
@@ -109,8 +126,20 @@ fn thin_qr(mut a: Mat<f64>, par: Par) -> Mat<f64> {
     let (rows, cols) = a.shape();
     let bs = qr::recommended_block_size::<f64>(rows, cols);
     let mut hh = Mat::<f64>::zeros(bs, rows.min(cols));
-    let mut mem = MemBuffer::new(qr::qr_in_place_scratch::<f64>(rows, cols, bs, par, Default::default()));
-    qr::qr_in_place(a.as_mut(), hh.as_mut(), par, MemStack::new(&mut mem), Default::default());
+    let mut mem = MemBuffer::new(qr::qr_in_place_scratch::<f64>(
+        rows,
+        cols,
+        bs,
+        par,
+        Default::default(),
+    ));
+    qr::qr_in_place(
+        a.as_mut(),
+        hh.as_mut(),
+        par,
+        MemStack::new(&mut mem),
+        Default::default(),
+    );
     a
 }
 
@@ -148,8 +177,8 @@ fn main() {
             faer::set_global_parallelism(par);
             let (mut tp, mut tq) = (f64::INFINITY, f64::INFINITY);
             let mut idle = f64::INFINITY;
-            for _ in 0..rounds.min(3) {
-                idle = idle.min(wait_quiet(20));
+            for _ in 0..rounds.min(2) {
+                idle = idle.min(wait_quiet(10));
                 tp = tp.min(time(1, || Predictors::new(&data, 2, 48, &opts).unwrap()));
                 let xt = hankel_transposed(&data, 50, RowLayout::PastFuture { t_ini: 2 });
                 tq = tq.min(time(1, || thin_qr(xt.clone(), par)));
@@ -177,14 +206,22 @@ fn main() {
         let rhs = Mat::<f64>::from_fn(k, d, |i, j| ((i * 5 + j * 2) % 13) as f64 - 6.0);
         let mut dst = Mat::<f64>::zeros(d, d);
         for (label, par) in [("seq", Par::Seq), ("rayon2", Par::rayon(2))] {
-            let mut solver = prep.solver(t, SolverSettings { par, ..Default::default() });
+            let mut solver = prep.solver(
+                t,
+                SolverSettings {
+                    par,
+                    ..Default::default()
+                },
+            );
             let flops = solve_flops(solver.dims(), t);
             let mut ts = f64::INFINITY;
             let (mut tl, mut tf) = (f64::INFINITY, f64::INFINITY);
             let mut idle = f64::INFINITY;
             for _ in 0..rounds.min(3) {
-                idle = idle.min(wait_quiet(20));
-                ts = ts.min(time(1, || solver.solve(&prep.pred, prep.costs(), t).unwrap()));
+                idle = idle.min(wait_quiet(10));
+                ts = ts.min(time(1, || {
+                    solver.solve(&prep.pred, prep.costs(), t).unwrap()
+                }));
                 tl = tl.min(time(20, || {
                     triangular::matmul(
                         dst.as_mut(),
@@ -198,7 +235,16 @@ fn main() {
                         par,
                     )
                 }));
-                tf = tf.min(time(20, || matmul(dst.as_mut(), Accum::Add, lhs.transpose(), rhs.as_ref(), 1.0, par)));
+                tf = tf.min(time(20, || {
+                    matmul(
+                        dst.as_mut(),
+                        Accum::Add,
+                        lhs.transpose(),
+                        rhs.as_ref(),
+                        1.0,
+                        par,
+                    )
+                }));
             }
             let gs = flops / ts * 1e-9;
             let gl = lower_product_flops(d, k) / tl * 1e-9;
@@ -230,12 +276,15 @@ fn main() {
         let long = paper(2000, 400);
         let set = SolverSettings::default();
         for t_max in [50, 150] {
-            wait_quiet(20);
+            wait_quiet(10);
             let (tw, tb) = pair(
                 rounds,
                 (200, 1),
                 || ddgame_horizon::window_gains(&short.pred, short.costs(), t_max, 1e12).unwrap(),
-                || ddgame_horizon::backward_gains(&short.pred, short.costs(), t_max, set, None).unwrap(),
+                || {
+                    ddgame_horizon::backward_gains(&short.pred, short.costs(), t_max, set, None)
+                        .unwrap()
+                },
             );
             let target = 100.0;
             report(
@@ -249,7 +298,11 @@ fn main() {
             );
         }
         let tw = (0..rounds)
-            .map(|_| time(200, || ddgame_horizon::window_gains(&short.pred, short.costs(), 164, 1e12).unwrap()))
+            .map(|_| {
+                time(200, || {
+                    ddgame_horizon::window_gains(&short.pred, short.costs(), 164, 1e12).unwrap()
+                })
+            })
             .fold(f64::INFINITY, f64::min);
         report(
             "window_164",
@@ -261,9 +314,15 @@ fn main() {
             tw < 1e-3,
         );
         let tw = (0..rounds)
-            .map(|_| time(100, || ddgame_horizon::window_gains(&long.pred, long.costs(), 400, 1e12).unwrap()))
+            .map(|_| {
+                time(100, || {
+                    ddgame_horizon::window_gains(&long.pred, long.costs(), 400, 1e12).unwrap()
+                })
+            })
             .fold(f64::INFINITY, f64::min);
-        let tb = time(1, || ddgame_horizon::backward_gains(&long.pred, long.costs(), 400, set, None).unwrap());
+        let tb = time(1, || {
+            ddgame_horizon::backward_gains(&long.pred, long.costs(), 400, set, None).unwrap()
+        });
         report(
             "window_vs_backward_400",
             "backward_gains (a, 2 threads, one run) vs window_gains (b), T = 1..400, 2000 samples; ratio = a/b",
@@ -274,23 +333,37 @@ fn main() {
             tb / tw >= 1000.0,
         );
 
-        let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let two = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
         for (t_max, target) in [(150, 1.8), (50, 1.7)] {
             let reps = if t_max == 50 { 40 } else { 2 };
             let run = |pool: &rayon::ThreadPool| {
                 cpu_timed(|| {
                     for _ in 0..reps {
                         black_box(pool.install(|| {
-                            ddgame_horizon::backward_gains(&short.pred, short.costs(), t_max, set, None).unwrap()
+                            ddgame_horizon::backward_gains(
+                                &short.pred,
+                                short.costs(),
+                                t_max,
+                                set,
+                                None,
+                            )
+                            .unwrap()
                         }));
                     }
                 })
             };
-            let (mut t1, mut t2, mut c1, mut c2, mut max2) = (f64::INFINITY, f64::INFINITY, 0.0, 0.0, 0.0);
+            let (mut t1, mut t2, mut c1, mut c2, mut max2) =
+                (f64::INFINITY, f64::INFINITY, 0.0, 0.0, 0.0);
             let mut idle = f64::INFINITY;
             for _ in 0..rounds + 2 {
-                idle = idle.min(wait_quiet(20));
+                idle = idle.min(wait_quiet(5));
                 let (w, c, _) = run(&one);
                 if w < t1 {
                     (t1, c1) = (w, c);
