@@ -11,6 +11,9 @@ use ddgame_game::{read_csv, read_npy, GameError};
 use faer::Mat;
 use libfuzzer_sys::fuzz_target;
 
+/// The u and y columns a problem file selects.
+type Columns = (std::ops::Range<usize>, std::ops::Range<usize>);
+
 const EXTENSIONS: [&str; 4] = ["csv", "tsv", "txt", "npy"];
 
 /// A one-player problem with m inputs and p outputs whose only trajectory is `data`.
@@ -85,7 +88,7 @@ fuzz_target!(|input: &[u8]| {
         Ok(mat) => {
             assert!(mat.nrows() >= 1);
             assert!(all_finite(mat));
-            assert!(8 * mat.nrows() * mat.ncols() <= content.len());
+            assert!(8 * (mat.nrows() as u128) * (mat.ncols() as u128) <= content.len() as u128);
         }
         Err(e) => check_error(e, &name),
     }
@@ -99,10 +102,7 @@ fuzz_target!(|input: &[u8]| {
     // Through a problem file.
     let m = 1 + usize::from(layout & 3) % 3; // 1..=3
     let p = 1 + usize::from((layout >> 2) & 3) % 3; // 1..=3
-    let (spec, expect): (
-        String,
-        Option<(std::ops::Range<usize>, std::ops::Range<usize>)>,
-    ) = match layout >> 4 {
+    let (spec, expect): (String, Option<Columns>) = match layout >> 4 {
         // u and y from the same file, both all of its columns.
         0..=3 => {
             let p = m;
@@ -150,7 +150,7 @@ fn run(
     dir: &std::path::Path,
     name: &str,
     direct: Option<&Mat<f64>>,
-    expect: Option<(std::ops::Range<usize>, std::ops::Range<usize>)>,
+    expect: Option<Columns>,
 ) {
     let file = ProblemFile::from_json(json).expect("the template problem file parses");
     match file.into_game(dir) {

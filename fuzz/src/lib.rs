@@ -6,12 +6,23 @@ use std::sync::OnceLock;
 
 use ddgame_game::problem::{DataSpec, MatrixSpec, ProblemFile};
 
-/// A folder of this process under the system's temp dir, created on first use and emptied of
-/// earlier runs of the same process id. Every target writes its files here.
+/// A folder of this process under the system's temp dir (`ddgame-fuzz/<tag>/<pid>`), created on
+/// first use. Every target writes its files here. Folders of processes that are gone are removed
+/// then (where `/proc` tells which are alive), so that runs do not pile up files.
 pub fn scratch_dir(tag: &str) -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("ddgame-fuzz-{tag}-{}", std::process::id()));
+        let base = std::env::temp_dir().join("ddgame-fuzz").join(tag);
+        if Path::new("/proc/self").exists() {
+            for entry in std::fs::read_dir(&base).into_iter().flatten().flatten() {
+                let name = entry.file_name();
+                let is_pid = name.to_str().is_some_and(|n| n.parse::<u32>().is_ok());
+                if is_pid && !Path::new("/proc").join(&name).exists() {
+                    let _ = std::fs::remove_dir_all(entry.path());
+                }
+            }
+        }
+        let dir = base.join(std::process::id().to_string());
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).expect("create the fuzz scratch folder");
         dir
@@ -43,7 +54,7 @@ pub fn names_only_local_files(file: &ProblemFile) -> bool {
 /// A `.npy` file: the v1.0 preamble, the header padded to a multiple of 64, then the data.
 pub fn npy_bytes(header: &str, data: &[u8]) -> Vec<u8> {
     let mut h = header.to_string();
-    while (10 + h.len() + 1) % 64 != 0 {
+    while !(10 + h.len() + 1).is_multiple_of(64) {
         h.push(' ');
     }
     h.push('\n');

@@ -727,6 +727,13 @@ fn read_npy_array(path: &Path, name: &str) -> Result<NpyArray, GameError> {
             format!("has no data rows (shape {shape_text})"),
         ));
     }
+    // With no columns the data length bounds nothing: (2^62, 0) would be a matrix of 2^62 rows.
+    if cols == 0 {
+        return Err(whole_file(
+            name,
+            format!("has no data columns (shape {shape_text})"),
+        ));
+    }
     // Now bounded by the file's length, itself at most MAX_FILE_BYTES.
     let (rows, cols, count) = match (
         usize::try_from(rows),

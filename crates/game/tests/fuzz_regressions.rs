@@ -1,5 +1,5 @@
-//! Problem files that hung or panicked `ProblemFile::into_game` (see fuzz/, target `problem_file`),
-//! kept so that they stay refused, and quickly.
+//! Inputs that hung or panicked `ProblemFile::into_game` and the data file readers (see fuzz/,
+//! targets `problem_file` and `data_files`), kept so that they stay refused, and quickly.
 
 use std::path::Path;
 use std::sync::mpsc;
@@ -56,4 +56,54 @@ fn empty_trajectory_is_still_reported_after_the_players() {
     .unwrap_err();
     assert_eq!(err.field(), "data[0].u", "{err}");
     assert!(err.to_string().contains("trajectory is empty"), "{err}");
+}
+
+/// A `.npy` v1.0 file: preamble, header padded to a multiple of 64, no data.
+fn empty_npy(shape: &str) -> Vec<u8> {
+    let mut h = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape}, }}");
+    while !(10 + h.len() + 1).is_multiple_of(64) {
+        h.push(' ');
+    }
+    h.push('\n');
+    let mut out = b"\x93NUMPY\x01\x00".to_vec();
+    out.extend((h.len() as u16).to_le_bytes());
+    out.extend(h.as_bytes());
+    out
+}
+
+/// A `.npy` of shape (2^62, 0) holds no data, so its length bounded nothing: the reader asked
+/// faer for a 2^62 × 0 matrix, which panics (capacity overflow). Zero columns are refused now,
+/// like zero rows, read directly or through a problem file.
+#[test]
+fn npy_with_no_columns_is_refused_without_panic() {
+    let dir = std::env::temp_dir().join(format!(
+        "ddgame-game-fuzz-regressions-{}",
+        std::process::id()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (k, shape) in [
+        "(4611686018427387904, 0)",
+        "(18446744073709551615, 0)",
+        "(3, 0)",
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let name = format!("wide{k}.npy");
+        let path = dir.join(&name);
+        std::fs::write(&path, empty_npy(shape)).unwrap();
+        let err = ddgame_game::read_npy(&path, &name).unwrap_err();
+        assert!(err.to_string().contains("has no data columns"), "{err}");
+        let json = format!(
+            r#"{{"t_ini":1,"players":[{{"inputs":1,"q":[[1]],"r":[[[1]]],"discount":1,
+                "reference":[0]}}],"data":[{{"u":"{name}","y":"{name}"}}],
+                "initial":{{"u":[[0]],"y":[[0]]}}}}"#
+        );
+        let err = ProblemFile::from_json(&json)
+            .and_then(|f| f.into_game(&dir))
+            .unwrap_err();
+        assert_eq!(err.field(), name, "{err}");
+        assert!(err.to_string().contains("has no data columns"), "{err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -739,5 +739,14 @@ fn dot(a: ColRef<'_, f64>, b: ColRef<'_, f64>) -> f64 {
 fn norm_1(a: MatRef<'_, f64>) -> f64 {
     (0..a.ncols())
         .map(|c| a.col(c).iter().map(|x| x.abs()).sum::<f64>())
-        .fold(0.0, f64::max)
+        .fold(0.0, nan_max)
+}
+
+/// max that propagates NaN (f64::max drops it), so that a NaN inverse yields a NaN κ₁.
+fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
 }
