@@ -1,7 +1,7 @@
 //! Closed-loop play on the data-driven one-step predictor, and its costs (interface.md).
 
 use ddgame_game::Costs;
-use faer::{Col, ColRef, Mat, MatRef};
+use faer::{ColRef, Mat, MatRef};
 use serde::{Deserialize, Serialize};
 
 use crate::window::WindowDynamics;
@@ -64,44 +64,31 @@ pub fn closed_loop(
         })
         .collect();
     let lv: Vec<f64> = (0..m).map(|r| l[r]).collect();
+    let inputs: Vec<usize> = costs.players.iter().map(|pl| pl.inputs).collect();
+    let discounts: Vec<f64> = costs.players.iter().map(|pl| pl.discount).collect();
     let mut e = vec![0.0; p];
-    let mut z = z0.to_owned();
+    let mut z: Vec<f64> = (0..d0).map(|c| z0[c]).collect();
     let mut acc = vec![0.0; n];
     let mut disc = vec![1.0; n];
     let mut traj = record.then(|| (Mat::<f64>::zeros(steps, m), Mat::<f64>::zeros(steps, p)));
-    let mut u = Col::<f64>::zeros(m);
-    let mut y = Col::<f64>::zeros(p);
+    let mut u = vec![0.0; m];
+    let mut y = vec![0.0; p];
     let mut done = 0;
     for step in 0..steps {
-        {
-            let zs = contiguous(z.as_ref());
-            let us = u
-                .as_mut()
-                .try_as_col_major_mut()
-                .expect("contiguous")
-                .as_slice_mut();
-            for r in 0..m {
-                us[r] = lv[r] + dot(&kr[r * d0..(r + 1) * d0], zs);
-            }
-            let us = contiguous(u.as_ref());
-            let ys = y
-                .as_mut()
-                .try_as_col_major_mut()
-                .expect("contiguous")
-                .as_slice_mut();
-            for r in 0..p {
-                ys[r] = dot(&gzr[r * d0..(r + 1) * d0], zs) + dot(&gur[r * m..(r + 1) * m], us);
-            }
+        for r in 0..m {
+            u[r] = lv[r] + dot(&kr[r * d0..(r + 1) * d0], &z);
+        }
+        for r in 0..p {
+            y[r] = dot(&gzr[r * d0..(r + 1) * d0], &z) + dot(&gur[r * m..(r + 1) * m], &u);
         }
         // A closed loop that has left the floating-point range has no more steps to show.
         if !(u.iter().all(|x| x.is_finite()) && y.iter().all(|x| x.is_finite())) {
             acc.iter_mut().for_each(|c| *c = f64::INFINITY);
             break;
         }
-        let (us, ys) = (contiguous(u.as_ref()), contiguous(y.as_ref()));
-        for (i, pl) in costs.players.iter().enumerate() {
-            for a in 0..p {
-                e[a] = ys[a] - refs[i][a];
+        for i in 0..n {
+            for (ea, (ya, la)) in e.iter_mut().zip(y.iter().zip(&refs[i])) {
+                *ea = ya - la;
             }
             let q = &qs[i];
             let mut stage = 0.0;
@@ -111,21 +98,25 @@ pub fn closed_loop(
                 }
             }
             for (j, rij) in rs[i].iter().enumerate() {
-                let (o, mj) = (offsets[j], costs.players[j].inputs);
+                let (o, mj) = (offsets[j], inputs[j]);
                 for a in 0..mj {
                     for b in 0..mj {
-                        stage += us[o + a] * rij[a * mj + b] * us[o + b];
+                        stage += u[o + a] * rij[a * mj + b] * u[o + b];
                     }
                 }
             }
             acc[i] += 0.5 * disc[i] * stage;
-            disc[i] *= pl.discount;
+            disc[i] *= discounts[i];
         }
         if let Some((tu, ty)) = traj.as_mut() {
-            tu.row_mut(step).copy_from(u.transpose());
-            ty.row_mut(step).copy_from(y.transpose());
+            for (r, &x) in u.iter().enumerate() {
+                tu[(step, r)] = x;
+            }
+            for (r, &x) in y.iter().enumerate() {
+                ty[(step, r)] = x;
+            }
         }
-        w.shift(&mut z, u.as_ref(), y.as_ref());
+        w.shift_slice(&mut z, &u, &y);
         done = step + 1;
         if !acc.iter().all(|c| c.is_finite()) && !record {
             break;
@@ -141,11 +132,6 @@ pub fn closed_loop(
         steps: done,
     };
     (result, traj)
-}
-
-/// The entries of a column with unit stride.
-fn contiguous(a: ColRef<'_, f64>) -> &[f64] {
-    a.try_as_col_major().expect("contiguous").as_slice()
 }
 
 /// Σ a_k b_k in order (as `Iterator::sum` adds them).
