@@ -2,9 +2,7 @@
 
 use ddgame_game::{mat_to_rows, Costs};
 use ddgame_hankel::Predictors;
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::factor as cholesky;
-use faer::linalg::lu::partial_pivoting as lu;
+use ddgame_pinv::StageInverse;
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::reborrow::*;
@@ -153,8 +151,8 @@ pub struct Solver {
     v: Mat<f64>,
     vg: Mat<f64>,
     h: Mat<f64>,
-    h_inv: Mat<f64>,
-    own: Mat<f64>,
+    /// H̃_t^{-1}, κ₁(H̃_t) and the own-block test.
+    inv: StageInverse,
     rhs: Mat<f64>,
     /// [Ĝ; K; Z] and [QĜ; Z; K] ((p + 2m) × d_max): the factors of the P update.
     lhs: Mat<f64>,
@@ -164,9 +162,6 @@ pub struct Solver {
     e: Col<f64>,
     qe: Col<f64>,
     a: Col<f64>,
-    perm: Vec<usize>,
-    perm_inv: Vec<usize>,
-    mem: MemBuffer,
     /// Horizon of the last successful solve (0: none).
     solved: usize,
     info: SolveInfo,
@@ -189,11 +184,7 @@ impl Solver {
                 o
             })
             .collect();
-        let mem = MemBuffer::new(StackReq::any_of(&[
-            lu::factor::lu_in_place_scratch::<usize, f64>(m, m, Par::Seq, Default::default()),
-            lu::inverse::inverse_scratch::<usize, f64>(m, Par::Seq),
-            cholesky::cholesky_in_place_scratch::<f64>(m, Par::Seq, Default::default()),
-        ]));
+
         Solver {
             offsets,
             settings,
@@ -206,8 +197,7 @@ impl Solver {
             v: Mat::zeros(m, p),
             vg: Mat::zeros(m, d_max),
             h: Mat::zeros(m, m),
-            h_inv: Mat::zeros(m, m),
-            own: Mat::zeros(m, m),
+            inv: StageInverse::new(m),
             rhs: Mat::zeros(m, d_max + 1),
             lhs: Mat::zeros(p + 2 * m, d_max),
             rhs_p: Mat::zeros(p + 2 * m, d_max),
@@ -216,9 +206,6 @@ impl Solver {
             e: Col::zeros(p),
             qe: Col::zeros(p),
             a: Col::zeros(m),
-            perm: vec![0; m],
-            perm_inv: vec![0; m],
-            mem,
             solved: 0,
             info: SolveInfo {
                 horizon: 0,
@@ -393,17 +380,9 @@ impl Solver {
         // stationary point is no best response: the (i, i) block of H̃_t must be positive definite.
         for (i, pl) in costs.players.iter().enumerate() {
             let (o, mi) = (self.offsets[i], pl.inputs);
-            let mut own = self.own.get_mut(..mi, ..mi);
-            own.copy_from(self.h.get(o..o + mi, o..o + mi));
-            let stack = MemStack::new(&mut self.mem);
-            if cholesky::cholesky_in_place(
-                own,
-                Default::default(),
-                Par::Seq,
-                stack,
-                Default::default(),
-            )
-            .is_err()
+            if !self
+                .inv
+                .block_is_positive_definite(self.h.as_ref(), o..o + mi)
             {
                 return Err(BackwardError::NotConvex {
                     stage: t,
@@ -413,7 +392,7 @@ impl Solver {
         }
 
         // 2. Factor H̃_t once, judge it, and solve for K_t and L_t together.
-        let kappa = self.invert_h();
+        let kappa = self.inv.invert(self.h.as_ref());
         if !(kappa.is_finite() && kappa <= self.settings.max_condition) {
             return Err(BackwardError::Singular {
                 stage: t,
@@ -425,7 +404,7 @@ impl Solver {
         matmul(
             k_t.as_mut(),
             Accum::Replace,
-            &self.h_inv,
+            self.inv.inverse(),
             self.rhs.get(.., ..d),
             1.0,
             par,
@@ -433,7 +412,7 @@ impl Solver {
         matmul(
             self.l.col_mut(t - 1).as_mat_mut(),
             Accum::Replace,
-            &self.h_inv,
+            self.inv.inverse(),
             self.rhs.get(.., d..d + 1),
             1.0,
             par,
@@ -588,37 +567,6 @@ impl Solver {
         Ok(kappa)
     }
 
-    /// H̃_t^{-1} into `h_inv` via LU; returns κ₁(H̃_t) (infinite or NaN when singular).
-    fn invert_h(&mut self) -> f64 {
-        let norm_h = norm_1(self.h.as_ref());
-        let mut lu_mat = self.rhs_p.get_mut(..self.h.nrows(), ..self.h.ncols());
-        lu_mat.copy_from(&self.h);
-        let stack = MemStack::new(&mut self.mem);
-        let (_, perm) = lu::factor::lu_in_place(
-            lu_mat.rb_mut(),
-            &mut self.perm,
-            &mut self.perm_inv,
-            Par::Seq,
-            stack,
-            Default::default(),
-        );
-        let stack = MemStack::new(&mut self.mem);
-        lu::inverse::inverse(
-            self.h_inv.as_mut(),
-            lu_mat.rb(),
-            lu_mat.rb(),
-            perm,
-            Par::Seq,
-            stack,
-        );
-        let kappa = norm_h * norm_1(self.h_inv.as_ref());
-        if kappa.is_nan() {
-            f64::INFINITY
-        } else {
-            kappa
-        }
-    }
-
     /// Facts of the last solve.
     pub fn info(&self) -> SolveInfo {
         self.info
@@ -722,12 +670,6 @@ fn scale_lower(mut a: MatMut<'_, f64>, by: f64) {
     }
 }
 
-fn norm_1(a: MatRef<'_, f64>) -> f64 {
-    (0..a.ncols())
-        .map(|c| a.col(c).iter().map(|x| x.abs()).sum::<f64>())
-        .fold(0.0, nan_max)
-}
-
 /// The entries of a column with unit stride (every column of a `Mat`, and `Col`s, have it).
 fn contiguous(a: ColRef<'_, f64>) -> &[f64] {
     a.try_as_col_major().expect("contiguous column").as_slice()
@@ -741,13 +683,4 @@ fn dot_slices(a: &[f64], b: &[f64]) -> f64 {
 
 fn dot(a: ColRef<'_, f64>, b: ColRef<'_, f64>) -> f64 {
     a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
-}
-
-/// max that propagates NaN (f64::max drops it), so that a NaN inverse yields a NaN κ₁.
-fn nan_max(a: f64, b: f64) -> f64 {
-    if a.is_nan() || b.is_nan() {
-        f64::NAN
-    } else {
-        a.max(b)
-    }
 }

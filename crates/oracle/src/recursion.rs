@@ -1,9 +1,7 @@
 //! The coupled Riccati recursion of the known-dynamics game (design notes §3).
 
 use ddgame_game::{mat_to_rows, Costs, Rows, System};
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt::factor as cholesky;
-use faer::linalg::lu::partial_pivoting as lu;
+use ddgame_pinv::StageInverse;
 use faer::linalg::matmul::matmul;
 use faer::reborrow::*;
 use faer::{Accum, Col, ColRef, Mat, MatRef, Par};
@@ -110,21 +108,18 @@ pub struct Recursion {
     rows: Mat<f64>,
     gbar: Col<f64>,
     h: Mat<f64>,
-    h_inv: Mat<f64>,
+    /// H̄^{-1}, κ₁(H̄) and the own-block test.
+    inv: StageInverse,
     cl: Mat<f64>,
     ccl: Mat<f64>,
     f: Col<f64>,
     e: Col<f64>,
     qe: Col<f64>,
-    lu: Mat<f64>,
     left: Mat<f64>,
     right: Mat<f64>,
     tmp_n: Col<f64>,
     tmp_m: Col<f64>,
     new_p: Mat<f64>,
-    perm: Vec<usize>,
-    perm_inv: Vec<usize>,
-    mem: MemBuffer,
     steps: usize,
 }
 
@@ -142,11 +137,7 @@ impl Recursion {
                 o
             })
             .collect();
-        let mem = MemBuffer::new(StackReq::any_of(&[
-            lu::factor::lu_in_place_scratch::<usize, f64>(m, m, Par::Seq, Default::default()),
-            lu::inverse::inverse_scratch::<usize, f64>(m, Par::Seq),
-            cholesky::cholesky_in_place_scratch::<f64>(m, Par::Seq, Default::default()),
-        ]));
+
         Recursion {
             n,
             m,
@@ -165,21 +156,17 @@ impl Recursion {
             rows: Mat::zeros(m, m + n),
             gbar: Col::zeros(m),
             h: Mat::zeros(m, m),
-            h_inv: Mat::zeros(m, m),
+            inv: StageInverse::new(m),
             cl: Mat::zeros(n, n),
             ccl: Mat::zeros(p, n),
             f: Col::zeros(n),
             e: Col::zeros(p),
             qe: Col::zeros(p),
-            lu: Mat::zeros(m, m),
             left: Mat::zeros(p + m + n, n),
             right: Mat::zeros(p + m + n, n),
             tmp_n: Col::zeros(n),
             tmp_m: Col::zeros(m),
             new_p: Mat::zeros(n, n),
-            perm: vec![0; m],
-            perm_inv: vec![0; m],
-            mem,
             steps: 0,
         }
     }
@@ -261,17 +248,9 @@ impl Recursion {
         }
         for (i, pl) in costs.players.iter().enumerate() {
             let (o, mi) = (self.offsets[i], pl.inputs);
-            let mut own = self.lu.get_mut(..mi, ..mi);
-            own.copy_from(self.h.get(o..o + mi, o..o + mi));
-            let stack = MemStack::new(&mut self.mem);
-            if cholesky::cholesky_in_place(
-                own,
-                Default::default(),
-                Par::Seq,
-                stack,
-                Default::default(),
-            )
-            .is_err()
+            if !self
+                .inv
+                .block_is_positive_definite(self.h.as_ref(), o..o + mi)
             {
                 return Err(OracleError::NotConvex {
                     at: format!("{} steps before the end", self.steps + 1),
@@ -279,7 +258,7 @@ impl Recursion {
                 });
             }
         }
-        let kappa = self.invert_h();
+        let kappa = self.inv.invert(self.h.as_ref());
         if !(kappa.is_finite() && kappa <= self.max_condition) {
             return Err(OracleError::Singular {
                 at: format!("{} steps before the end", self.steps + 1),
@@ -291,7 +270,7 @@ impl Recursion {
         matmul(
             self.k.as_mut(),
             Accum::Replace,
-            &self.h_inv,
+            self.inv.inverse(),
             self.rows.get(.., m..),
             -1.0,
             par,
@@ -299,7 +278,7 @@ impl Recursion {
         matmul(
             self.l.as_mat_mut(),
             Accum::Replace,
-            &self.h_inv,
+            self.inv.inverse(),
             self.gbar.as_mat(),
             1.0,
             par,
@@ -441,36 +420,6 @@ impl Recursion {
             return Err(OracleError::Diverged(self.steps));
         }
         Ok(kappa)
-    }
-
-    fn invert_h(&mut self) -> f64 {
-        let norm_h = norm_1(self.h.as_ref());
-        let fac = &mut self.lu;
-        fac.copy_from(&self.h);
-        let stack = MemStack::new(&mut self.mem);
-        let (_, perm) = lu::factor::lu_in_place(
-            fac.as_mut(),
-            &mut self.perm,
-            &mut self.perm_inv,
-            Par::Seq,
-            stack,
-            Default::default(),
-        );
-        let stack = MemStack::new(&mut self.mem);
-        lu::inverse::inverse(
-            self.h_inv.as_mut(),
-            fac.as_ref(),
-            fac.as_ref(),
-            perm,
-            Par::Seq,
-            stack,
-        );
-        let kappa = norm_h * norm_1(self.h_inv.as_ref());
-        if kappa.is_nan() {
-            f64::INFINITY
-        } else {
-            kappa
-        }
     }
 
     /// K̄ of the last step (m × n).
@@ -734,19 +683,4 @@ fn quad(a: MatRef<'_, f64>, x: ColRef<'_, f64>) -> f64 {
 
 fn dot(a: ColRef<'_, f64>, b: ColRef<'_, f64>) -> f64 {
     a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
-}
-
-fn norm_1(a: MatRef<'_, f64>) -> f64 {
-    (0..a.ncols())
-        .map(|c| a.col(c).iter().map(|x| x.abs()).sum::<f64>())
-        .fold(0.0, nan_max)
-}
-
-/// max that propagates NaN (f64::max drops it), so that a NaN inverse yields a NaN κ₁.
-fn nan_max(a: f64, b: f64) -> f64 {
-    if a.is_nan() || b.is_nan() {
-        f64::NAN
-    } else {
-        a.max(b)
-    }
 }

@@ -10,6 +10,9 @@
 //! decision comes back as a [`RankInfo`], plain serde data, so callers can
 //! report how clear-cut the cut was instead of logging it.
 //!
+//! [`StageInverse`] (module `stage`) inverts the small m × m stage matrix of a game with its
+//! condition number and tests the players' own blocks; `backward` and `oracle` share it.
+//!
 //! # Tolerance policy
 //!
 //! Let `A` be `rows × cols`, with singular values `σ_1 ≥ σ_2 ≥ … ≥ σ_k ≥ 0`,
@@ -91,6 +94,9 @@
 //! ```
 
 #![warn(missing_docs)]
+
+mod stage;
+pub use stage::StageInverse;
 
 use faer::diag::DiagMut;
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
