@@ -213,3 +213,28 @@ pub fn lower_product_flops(d: usize, k: usize) -> f64 {
 pub fn full_product_flops(d: usize, k: usize) -> f64 {
     2.0 * (k * d * d) as f64
 }
+
+/// In-place thin Householder QR (no pivoting) of `a` with faer's recommended block size: the
+/// single factorization the predictors are measured against.
+pub fn thin_qr(mut a: Mat<f64>, par: faer::Par) -> Mat<f64> {
+    let (rows, cols) = a.shape();
+    let bs = faer::linalg::qr::no_pivoting::factor::recommended_block_size::<f64>(rows, cols);
+    let mut hh = Mat::<f64>::zeros(bs, rows.min(cols));
+    let mut mem = faer::dyn_stack::MemBuffer::new(
+        faer::linalg::qr::no_pivoting::factor::qr_in_place_scratch::<f64>(
+            rows,
+            cols,
+            bs,
+            par,
+            Default::default(),
+        ),
+    );
+    faer::linalg::qr::no_pivoting::factor::qr_in_place(
+        a.as_mut(),
+        hh.as_mut(),
+        par,
+        faer::dyn_stack::MemStack::new(&mut mem),
+        Default::default(),
+    );
+    a
+}

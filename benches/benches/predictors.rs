@@ -6,11 +6,8 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
-use ddgame_benches::{paper_data, qr_flops};
+use ddgame_benches::{paper_data, qr_flops, thin_qr};
 use ddgame_hankel::{hankel_transposed, Predictors, RankOptions, RankReport, RowLayout, Tolerance};
-use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::linalg::qr::no_pivoting::factor as qr;
-use faer::{Mat, Par};
 
 const T_INI: usize = 2;
 /// m + p of the paper's system.
@@ -71,28 +68,6 @@ fn data_layer_scaling(c: &mut Criterion) {
         }
     }
     g.finish();
-}
-
-/// In-place thin Householder QR (no pivoting) of `a`, faer's recommended block size.
-pub fn thin_qr(mut a: Mat<f64>, par: Par) -> Mat<f64> {
-    let (rows, cols) = a.shape();
-    let bs = qr::recommended_block_size::<f64>(rows, cols);
-    let mut hh = Mat::<f64>::zeros(bs, rows.min(cols));
-    let mut mem = MemBuffer::new(qr::qr_in_place_scratch::<f64>(
-        rows,
-        cols,
-        bs,
-        par,
-        Default::default(),
-    ));
-    qr::qr_in_place(
-        a.as_mut(),
-        hh.as_mut(),
-        par,
-        MemStack::new(&mut mem),
-        Default::default(),
-    );
-    a
 }
 
 /// 10⁶ samples, L = 50: the whole predictors against one thin QR of the same Hankel matrix

@@ -8,12 +8,12 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use ddgame_backward::{solve_flops, SolverSettings};
-use ddgame_benches::{full_product_flops, lower_product_flops, paper, paper_data, shaped, LARGE};
+use ddgame_benches::{
+    full_product_flops, lower_product_flops, paper, paper_data, shaped, thin_qr, LARGE,
+};
 use ddgame_hankel::{hankel_transposed, Predictors, RankOptions, RowLayout, Tolerance};
-use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
-use faer::linalg::qr::no_pivoting::factor as qr;
 use faer::{Accum, Mat, Par};
 
 /// Seconds of one call of `f`, averaged over `reps` calls.
@@ -120,27 +120,6 @@ fn report(name: &str, what: &str, a: f64, b: f64, ratio: f64, target: &str, pass
     println!(
         "{{\"name\":\"{name}\",\"what\":\"{what}\",\"a\":{a:e},\"b\":{b:e},\"ratio\":{ratio:.4},\"target\":\"{target}\",\"pass\":{pass}}}"
     );
-}
-
-fn thin_qr(mut a: Mat<f64>, par: Par) -> Mat<f64> {
-    let (rows, cols) = a.shape();
-    let bs = qr::recommended_block_size::<f64>(rows, cols);
-    let mut hh = Mat::<f64>::zeros(bs, rows.min(cols));
-    let mut mem = MemBuffer::new(qr::qr_in_place_scratch::<f64>(
-        rows,
-        cols,
-        bs,
-        par,
-        Default::default(),
-    ));
-    qr::qr_in_place(
-        a.as_mut(),
-        hh.as_mut(),
-        par,
-        MemStack::new(&mut mem),
-        Default::default(),
-    );
-    a
 }
 
 fn main() {
