@@ -17,14 +17,54 @@ pub enum Format {
     Bincode,
 }
 
-/// Largest bincode result decoded, in bytes: a corrupt length prefix cannot make us allocate more.
+/// Largest bincode result decoded, in bytes of decoded data: no length prefix, however corrupt,
+/// makes us allocate more. Smaller payloads get a smaller limit (see [`decode_bounded`]).
 pub const BINCODE_LIMIT: usize = 1 << 30;
 
+/// Decoded bytes bincode may claim per payload byte. A claim is the in-memory size of what is
+/// decoded: 1 per byte of a string, 8 for an `f64` (8 bytes on the wire) or a `u64`/`usize`
+/// (1 to 9 bytes on the wire as a varint), 1 for a tag. 16 covers every result type with room.
+const CLAIM_PER_BYTE: usize = 16;
+
 /// Magic prefix of ddgame's bincode result files, followed by the result kind.
-const MAGIC: &[u8; 8] = b"DDGAME\x01\x00";
+pub const MAGIC: &[u8; 8] = b"DDGAME\x01\x00";
 
 fn config() -> impl bincode::config::Config {
     bincode::config::standard().with_limit::<BINCODE_LIMIT>()
+}
+
+/// Decodes a `T` from the front of `bytes` with a limit that follows their length: the smallest
+/// power of four ≥ 16 × `bytes.len()` (at least 4 KiB, at most [`BINCODE_LIMIT`]).
+///
+/// bincode allocates a string or byte buffer at its claimed length before reading it, so a
+/// corrupt prefix in an 18-byte file would otherwise allocate up to the global limit. The limit
+/// is a const generic in bincode 2, hence one instance per tier.
+fn decode_bounded<T: DeserializeOwned>(bytes: &[u8]) -> Result<(T, usize), String> {
+    fn with_limit<T: DeserializeOwned, const LIMIT: usize>(
+        bytes: &[u8],
+    ) -> Result<(T, usize), bincode::error::DecodeError> {
+        bincode::serde::decode_from_slice(bytes, bincode::config::standard().with_limit::<LIMIT>())
+    }
+    let claim = bytes.len().saturating_mul(CLAIM_PER_BYTE);
+    let decoded = match claim {
+        c if c <= 1 << 12 => with_limit::<T, { 1 << 12 }>(bytes),
+        c if c <= 1 << 14 => with_limit::<T, { 1 << 14 }>(bytes),
+        c if c <= 1 << 16 => with_limit::<T, { 1 << 16 }>(bytes),
+        c if c <= 1 << 18 => with_limit::<T, { 1 << 18 }>(bytes),
+        c if c <= 1 << 20 => with_limit::<T, { 1 << 20 }>(bytes),
+        c if c <= 1 << 22 => with_limit::<T, { 1 << 22 }>(bytes),
+        c if c <= 1 << 24 => with_limit::<T, { 1 << 24 }>(bytes),
+        c if c <= 1 << 26 => with_limit::<T, { 1 << 26 }>(bytes),
+        c if c <= 1 << 28 => with_limit::<T, { 1 << 28 }>(bytes),
+        _ => with_limit::<T, BINCODE_LIMIT>(bytes),
+    };
+    decoded.map_err(|e| match e {
+        bincode::error::DecodeError::LimitExceeded => format!(
+            "a length prefix claims more than the {} bytes that follow can hold",
+            bytes.len()
+        ),
+        e => e.to_string(),
+    })
 }
 
 /// Encodes a result as ddgame bincode: magic, kind tag, payload.
@@ -46,15 +86,15 @@ pub fn bincode_kind(bytes: &[u8]) -> Result<(String, &[u8]), CliError> {
     let rest = bytes
         .strip_prefix(MAGIC.as_slice())
         .ok_or_else(|| CliError::input("not a ddgame bincode result (bad magic bytes)"))?;
-    let (kind, used): (String, usize) = bincode::serde::decode_from_slice(rest, config())
-        .map_err(|e| CliError::input(format!("corrupt result header: {e}")))?;
+    let (kind, used): (String, usize) =
+        decode_bounded(rest).map_err(|e| CliError::input(format!("corrupt result header: {e}")))?;
     Ok((kind, &rest[used..]))
 }
 
-/// Decodes a payload with the size limit.
+/// Decodes a payload with a size limit that follows its length ([`decode_bounded`]).
 pub fn from_bincode<T: DeserializeOwned>(payload: &[u8]) -> Result<T, CliError> {
-    let (value, used): (T, usize) = bincode::serde::decode_from_slice(payload, config())
-        .map_err(|e| CliError::input(format!("corrupt result: {e}")))?;
+    let (value, used): (T, usize) =
+        decode_bounded(payload).map_err(|e| CliError::input(format!("corrupt result: {e}")))?;
     if used != payload.len() {
         return Err(CliError::input(format!(
             "corrupt result: {} trailing bytes",

@@ -607,6 +607,20 @@ const CASES: &[Case] = &[
         status: 2,
         stderr: &["cut.bin", "corrupt result header"],
     },
+    Case {
+        name: "show of an 18-byte file claiming a 1 GiB kind",
+        args: |d| {
+            let mut bytes = b"DDGAME\x01\x00".to_vec();
+            bytes.push(0xFC); // a u32 length follows: 2^30 - 64
+            bytes.extend(((1u32 << 30) - 64).to_le_bytes());
+            bytes.extend(b"solve");
+            let tiny = d.join("tiny.bin");
+            std::fs::write(&tiny, bytes).unwrap();
+            vec!["show".into(), os(&tiny)]
+        },
+        status: 2,
+        stderr: &["tiny.bin", "a length prefix claims more than the 10 bytes"],
+    },
     // --- numeric arguments
     Case {
         name: "negative --rank-tol",
