@@ -1,10 +1,11 @@
 //! Arbitrary bytes as a bincode result file, decoded the way `ddgame show` decodes it (magic,
-//! kind tag, payload with the 2^30-byte limit; see `ddgame_fuzz::show`), and the payload also
+//! kind tag, payload with the 2^30-byte limit: `ddgame_cli::output`), and the payload also
 //! decoded as each public result type of the library crates. Every value decoded must encode
 //! again, decode from that encoding, and give the same bytes and the same JSON.
 #![no_main]
 
-use ddgame_fuzz::show::{self, CheckDoc, ReportDoc, SolveDoc, SweepDoc};
+use ddgame_cli::commands::{check::CheckDoc, report::ReportDoc, solve::SolveDoc, sweep::SweepDoc};
+use ddgame_cli::output as show;
 use libfuzzer_sys::fuzz_target;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -15,7 +16,7 @@ fn decode<T: DeserializeOwned + Serialize>(kind: &str, payload: &[u8]) -> Option
     let value: T = match show::from_bincode(payload) {
         Ok(v) => v,
         Err(e) => {
-            ddgame_fuzz::note!("{kind} ({}): {e}", std::any::type_name::<T>());
+            ddgame_fuzz::note!("{kind} ({}): {}", std::any::type_name::<T>(), e.message);
             return None;
         }
     };

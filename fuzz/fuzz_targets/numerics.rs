@@ -220,17 +220,6 @@ fn finite_all<'a>(what: &str, xs: impl IntoIterator<Item = &'a f64>) {
     }
 }
 
-/// Known issue (reported, in `ddgame-backward` and `ddgame-oracle`, not fixed here): the
-/// condition number κ₁(H̃) = ‖H̃‖₁‖H̃⁻¹‖₁ is computed with a 1-norm that folds column sums with
-/// `f64::max`, which drops NaN. When H̃ is exactly singular to the LU (e.g. R^ii = F Fᵀ with
-/// F of rank one passes the Cholesky test by a rounding), the inverse holds NaN, κ₁ comes out
-/// below 1 (often 0), the singular-matrix check passes, and K_t, L_t are NaN in an `Ok` result.
-/// κ₁ < 1 is impossible for a true condition number, so it marks exactly these cases; they are
-/// stepped over unless `DDGAME_FUZZ_STRICT` is set. Remove this once the norm propagates NaN.
-fn known_nan_condition(kappa: f64) -> bool {
-    kappa < 0.5 && !ddgame_fuzz::strict()
-}
-
 fuzz_target!(|case: Case| {
     // The solvers' own parallelism is beside the point here; one thread keeps runs comparable.
     static SEQ: std::sync::Once = std::sync::Once::new();
@@ -363,12 +352,6 @@ fuzz_target!(|case: Case| {
     };
     let mut solver = Solver::new(dims, settings);
     match solver.solve(&pred, game.costs(), horizon) {
-        Ok(info) if known_nan_condition(info.max_condition) => {
-            ddgame_fuzz::note!(
-                "solve: Ok with κ₁ = {:.3e} < 1 (known issue)",
-                info.max_condition
-            );
-        }
         Ok(info) => {
             ddgame_fuzz::note!("solve: Ok, max condition {:.3e}", info.max_condition);
             assert_eq!(info.horizon, horizon);
@@ -399,12 +382,6 @@ fuzz_target!(|case: Case| {
 
     // Refused for per-stage references; computed for constant ones.
     match ddgame_horizon::window_gains(&pred, game.costs(), horizon, max_condition) {
-        Ok(gains) if gains.condition.iter().any(|&c| known_nan_condition(c)) => {
-            ddgame_fuzz::note!(
-                "window_gains: Ok with κ₁ < 1 (known issue): {:?}",
-                gains.condition
-            );
-        }
         Ok(gains) => {
             ddgame_fuzz::note!("window_gains: Ok");
             for &c in &gains.condition {

@@ -1,5 +1,5 @@
 //! Helpers shared by the fuzz targets: a scratch folder per process, the problem file's
-//! hermetic-path rule, and a copy of the bincode result format of `ddgame show`.
+//! hermetic-path rule; the bincode result format comes from `ddgame_cli::output` itself.
 
 use std::path::{Component, Path, PathBuf};
 use std::sync::OnceLock;
@@ -111,129 +111,6 @@ pub fn write_fixtures(dir: &Path) {
     .expect("write e.npy");
 }
 
-/// A copy of `crates/cli/src/output.rs` and of the result documents `ddgame show` decodes.
-///
-/// The CLI is a binary crate, so its decoder cannot be called from here; this module repeats it
-/// line for line: the magic, the configuration (`standard()` with a 2^30-byte limit), the
-/// kind tag followed by the payload, trailing bytes refused. The documents the CLI defines
-/// itself (`check`, `solve`, `sweep`, `report`) are repeated field for field, in the same order,
-/// because bincode is positional: when a document in `crates/cli/src/commands/` changes, change
-/// it here too (the seeds of `bincode_results`, written by `ddgame`, then stop decoding).
-pub mod show {
-    use serde::de::DeserializeOwned;
-    use serde::{Deserialize, Serialize};
-
-    /// `output::BINCODE_LIMIT`.
-    pub const BINCODE_LIMIT: usize = 1 << 30;
-
-    /// `output::MAGIC`.
-    pub const MAGIC: &[u8; 8] = b"DDGAME\x01\x00";
-
-    /// `output::config()`.
-    pub fn config() -> impl bincode::config::Config {
-        bincode::config::standard().with_limit::<BINCODE_LIMIT>()
-    }
-
-    /// `output::to_bincode`.
-    pub fn to_bincode<T: Serialize>(kind: &str, value: &T) -> Result<Vec<u8>, String> {
-        let mut out = MAGIC.to_vec();
-        out.extend(bincode::serde::encode_to_vec(kind, config()).map_err(|e| e.to_string())?);
-        out.extend(
-            bincode::serde::encode_to_vec(value, config())
-                .map_err(|e| format!("cannot encode the result: {e}"))?,
-        );
-        Ok(out)
-    }
-
-    /// `output::bincode_kind`.
-    pub fn bincode_kind(bytes: &[u8]) -> Result<(String, &[u8]), String> {
-        let rest = bytes
-            .strip_prefix(MAGIC.as_slice())
-            .ok_or_else(|| "not a ddgame bincode result (bad magic bytes)".to_string())?;
-        let (kind, used): (String, usize) = bincode::serde::decode_from_slice(rest, config())
-            .map_err(|e| format!("corrupt result header: {e}"))?;
-        Ok((kind, &rest[used..]))
-    }
-
-    /// `output::from_bincode`.
-    pub fn from_bincode<T: DeserializeOwned>(payload: &[u8]) -> Result<T, String> {
-        let (value, used): (T, usize) = bincode::serde::decode_from_slice(payload, config())
-            .map_err(|e| format!("corrupt result: {e}"))?;
-        if used != payload.len() {
-            return Err(format!(
-                "corrupt result: {} trailing bytes",
-                payload.len() - used
-            ));
-        }
-        Ok(value)
-    }
-
-    /// `commands::check::ProbeDoc`.
-    #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-    pub struct ProbeDoc {
-        pub depth: usize,
-        pub rows: usize,
-        pub columns: usize,
-        pub rank: usize,
-        pub expected_rank: Option<usize>,
-        pub threshold: f64,
-        pub sigma_max: f64,
-        pub sigma_last_kept: Option<f64>,
-        pub sigma_first_dropped: Option<f64>,
-        pub gap_ratio: Option<f64>,
-    }
-
-    /// `commands::check::CheckDoc`.
-    #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-    pub struct CheckDoc {
-        pub order: usize,
-        pub lag: usize,
-        pub t_limit: usize,
-        pub initial_consistent: bool,
-        pub initial_residual: f64,
-        pub initial_tolerance: f64,
-        pub t_ini: usize,
-        pub t_ini_sufficient: bool,
-        pub t_limit_capped: bool,
-        pub limit_reason: String,
-        pub rank_tolerance: ddgame_hankel::Tolerance,
-        pub probes: Vec<ProbeDoc>,
-        pub warnings: Vec<String>,
-    }
-
-    /// `commands::solve::SolveDoc`.
-    #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-    pub struct SolveDoc {
-        pub horizon: usize,
-        pub stages: Vec<ddgame_backward::StageGains>,
-        pub cost: Vec<f64>,
-        pub max_condition: f64,
-        pub initial_residual: f64,
-        pub value: Option<Vec<ddgame_backward::PlayerValue>>,
-    }
-
-    /// `commands::sweep::SweepDoc`.
-    #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-    pub struct SweepDoc {
-        pub horizons: Vec<ddgame_horizon::HorizonResult>,
-        pub selected_horizon: Option<usize>,
-        pub settled_horizon: Option<usize>,
-        pub known_cost: Option<Vec<f64>>,
-        pub method: ddgame_horizon::Method,
-        pub tol: f64,
-        pub steps: usize,
-        pub message: String,
-        pub initial_residual: f64,
-    }
-
-    /// `commands::report::ReportDoc`.
-    #[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-    pub struct ReportDoc {
-        pub check: CheckDoc,
-        pub sweep: SweepDoc,
-    }
-}
-
 /// True when `DDGAME_FUZZ_VERBOSE` is set: the targets then print how far each input got, to
 /// check seeds and triage findings (`cargo fuzz run <target> <file>` with the variable set).
 pub fn verbose() -> bool {
@@ -251,11 +128,4 @@ macro_rules! note {
             eprintln!("{text}");
         }
     }};
-}
-
-/// True when `DDGAME_FUZZ_STRICT` is set: the targets then also fail on the known, reported
-/// bugs they otherwise step over (each marked "Known issue" in its target).
-pub fn strict() -> bool {
-    static STRICT: OnceLock<bool> = OnceLock::new();
-    *STRICT.get_or_init(|| std::env::var_os("DDGAME_FUZZ_STRICT").is_some())
 }
