@@ -4,7 +4,7 @@
 //!
 //! Cases: solve-paper-50, solve-paper-150, solve-paper-400, solve-large, solve-large-par,
 //! solve-grid-16, backward-50, backward-150, backward-150-1t, window-164, sweep-window-50,
-//! predictors-paper,
+//! predictors-paper (= predictors-500-100), predictors-SAMPLES-TMAX,
 //! oracle-infinite.
 
 use std::hint::black_box;
@@ -122,10 +122,17 @@ fn main() {
                     );
                 })
             }
-            "predictors-paper" => {
-                let data = paper_game(500, 1).data;
-                best(rounds, 20, || {
-                    black_box(Predictors::new(&data, 2, 100, &RankOptions::default()).unwrap());
+            // predictors-paper = predictors-500-100: paper data of that many samples, T_max.
+            c if c.starts_with("predictors-") => {
+                let sizes: Vec<usize> = c.split('-').filter_map(|s| s.parse().ok()).collect();
+                let (samples, t_max) = match sizes[..] {
+                    [s, t] => (s, t),
+                    _ => (500, 100),
+                };
+                let data = paper_game(samples, 1).data;
+                let reps = (10_000 / samples).max(1);
+                best(rounds, reps, || {
+                    black_box(Predictors::new(&data, 2, t_max, &RankOptions::default()).unwrap());
                 })
             }
             "oracle-infinite" => {

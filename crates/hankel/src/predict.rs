@@ -316,10 +316,28 @@ impl Predictors {
 fn triangle(data: &[Trajectory], depth: usize, t_ini: usize, c: usize, n_rows: usize) -> Mat<f64> {
     let mut xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
     let k = c.min(n_rows);
-    let r = qr_upper(xt.as_mut(), faer::get_global_parallelism());
+    let r = qr_upper(xt.as_mut(), qr_parallelism(c, n_rows));
     debug_assert_eq!(r.nrows(), k);
     drop(xt);
     r.transpose().to_owned()
+}
+
+/// Below this many flops the QR runs on one thread. On two cores faer's parallel blocked QR
+/// gained nothing up to 2·10¹⁰ flops (20 000 × 760: 0.336 s either way), lost 1.5–3.6× below
+/// 10⁹ (paper data at T_max = 100, 399 × 510: 6.9 ms on one thread, 17 ms on two) where each
+/// panel step is too small to pay for waking the other thread, and it stalls at every panel
+/// barrier when another process holds a core. Measured with `benches/ab.sh` on the
+/// `predictors-SAMPLES-TMAX` cases of `benches/examples/kernels.rs`.
+const PARALLEL_QR_FLOPS: f64 = 1e10;
+
+/// faer's global parallelism for a large QR of a rows × cols matrix, sequential for a small one.
+fn qr_parallelism(rows: usize, cols: usize) -> Par {
+    let k = rows.min(cols) as f64;
+    if 2.0 * rows as f64 * cols as f64 * k < PARALLEL_QR_FLOPS {
+        Par::Seq
+    } else {
+        faer::get_global_parallelism()
+    }
 }
 
 /// In-place Householder QR of `a`; returns the upper trapezoidal R (min(rows, cols) × cols).
