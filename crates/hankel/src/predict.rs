@@ -69,6 +69,7 @@ pub struct Predictors {
     m: usize,
     p: usize,
     basis: Mat<f64>,
+    /// G_tᵀ for t = 1..T_max.
     g: Vec<Mat<f64>>,
     info: PredictorInfo,
 }
@@ -113,7 +114,7 @@ impl Predictors {
         }
         opts.admit(&format!("data matrix at L = {depth}"), n_rows, c)?;
 
-        let z = triangle(data, depth, t_ini, c, n_rows);
+        let (z, past_sv) = triangle(data, depth, t_ini, c, n_rows)?;
         let k = z.ncols();
         let z_norm = z.norm_l2();
         let threshold = opts.tol.threshold(n_rows, c, z_norm);
@@ -125,7 +126,7 @@ impl Predictors {
             .thin_svd()
             .map_err(|_| ddgame_pinv::PinvError::NoConvergence)?;
         let s: Vec<f64> = (0..kw).map(|j| svd.S()[j]).collect();
-        let past_rank = rank_of_singular_values(&s, r0_rows, c, opts.tol);
+        let past_rank = rank_of_singular_values(&past_sv, r0_rows, c, opts.tol);
         let r0 = past_rank.rank;
         let basis = svd.U().get(.., ..r0).to_owned();
         let sigma = &s[..r0];
@@ -206,9 +207,10 @@ impl Predictors {
                 let inv = 1.0 / sj;
                 a.col_mut(j).iter_mut().for_each(|v| *v *= inv);
             }
-            let mut gt = Mat::<f64>::zeros(p, r0_rows + tm);
-            gt.get_mut(.., ..r0_rows).copy_from(&a * basis.transpose());
-            gt.get_mut(.., r0_rows..).copy_from(x);
+            // Kept as G_tᵀ: the backward pass reads G_t by rows of length d_t (see `g`).
+            let mut gt = Mat::<f64>::zeros(r0_rows + tm, p);
+            gt.get_mut(..r0_rows, ..).copy_from(&basis * a.transpose());
+            gt.get_mut(r0_rows.., ..).copy_from(&xt);
             g.push(gt);
         }
         Ok(Predictors {
@@ -246,8 +248,11 @@ impl Predictors {
     }
 
     /// G_t (p × (T_ini(m+p) + t·m)), acting on col(u_ini, y_ini, u_1, …, u_t); `t` is 1-based.
+    ///
+    /// A row-major view: G_t is stored as G_tᵀ, so `g(t).transpose()` is column-major with
+    /// contiguous rows of G_t, which is how Algorithm 1 reads it.
     pub fn g(&self, t: usize) -> MatRef<'_, f64> {
-        self.g[t - 1].as_ref()
+        self.g[t - 1].transpose()
     }
 
     /// T_max, the deepest stage available.
@@ -312,14 +317,29 @@ impl Predictors {
     }
 }
 
-/// Z = Rᵀ from a thin QR of the depth-L data matrix Xᵀ (columns × rows): X = Z Qᵀ.
-fn triangle(data: &[Trajectory], depth: usize, t_ini: usize, c: usize, n_rows: usize) -> Mat<f64> {
+/// Z = Rᵀ from a thin QR of the depth-L data matrix Xᵀ (columns × rows): X = Z Qᵀ; and the
+/// singular values of the past block col(U_p, Y_p) of X itself.
+///
+/// The past block's rank is decided on its own singular values, as [`crate::RankReport`]
+/// decides it, not on the triangle's: where that block is rank deficient, the unpivoted QR
+/// leaves its rounding in the dropped part (seen: 37ε·σ_1 in a 15 × 20 case whose own SVD
+/// shows 0.07ε·σ_1), above the default threshold. Cost O(columns · (T_ini(m+p))²) on top of
+/// the QR; allocates a copy of the past block while its SVD runs.
+fn triangle(
+    data: &[Trajectory],
+    depth: usize,
+    t_ini: usize,
+    c: usize,
+    n_rows: usize,
+) -> Result<(Mat<f64>, Vec<f64>), HankelError> {
     let mut xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
+    let r0_rows = n_rows / depth * t_ini;
+    let past_sv = ddgame_pinv::singular_values(xt.get(.., ..r0_rows))?;
     let k = c.min(n_rows);
     let r = qr_upper(xt.as_mut(), qr_parallelism(c, n_rows));
     debug_assert_eq!(r.nrows(), k);
     drop(xt);
-    r.transpose().to_owned()
+    Ok((r.transpose().to_owned(), past_sv))
 }
 
 /// Below this many flops the QR runs on one thread. On two cores faer's parallel blocked QR
