@@ -4,6 +4,7 @@
 //!
 //! Cases: solve-paper-50, solve-paper-150, solve-paper-400, solve-large, solve-large-par,
 //! solve-grid-16, backward-50, backward-150, backward-150-1t, window-164, sweep-window-50,
+//! sweep-backward-50, sweep-backward-100 (Algorithm 2 with closed loops, as `ddgame sweep` runs it),
 //! predictors-paper (= predictors-500-100), predictors-SAMPLES-TMAX,
 //! oracle-infinite.
 
@@ -103,10 +104,14 @@ fn main() {
                     })
                 })
             }
-            "sweep-window-50" => {
+            "sweep-window-50" | "sweep-backward-50" | "sweep-backward-100" => {
                 let prep = paper(500, 164);
                 let z0 = prep.z0.clone().unwrap();
-                let opts = ddgame_horizon::SweepOptions::new(50);
+                let t_max: usize = case.rsplit('-').next().unwrap().parse().unwrap();
+                let mut opts = ddgame_horizon::SweepOptions::new(t_max);
+                if case.contains("backward") {
+                    opts.method = ddgame_horizon::Method::Backward;
+                }
                 best(rounds, 5, || {
                     black_box(
                         ddgame_horizon::sweep(&prep.pred, prep.costs(), z0.as_ref(), &opts, None)

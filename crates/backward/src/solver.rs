@@ -3,10 +3,9 @@
 use ddgame_game::{mat_to_rows, Costs};
 use ddgame_hankel::Predictors;
 use ddgame_pinv::StageInverse;
-use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::reborrow::*;
-use faer::{unzip, zip, Accum, Col, ColRef, Mat, MatMut, MatRef, Par};
+use faer::{Accum, Col, ColRef, Mat, MatMut, MatRef, Par};
 use serde::{Deserialize, Serialize};
 
 use crate::equilibrium::{stage, Equilibrium, PlayerValue};
@@ -114,8 +113,8 @@ pub fn solve_flops(dims: &Dims, horizon: usize) -> f64 {
 /// Algorithm 1 with every buffer owned and sized once.
 ///
 /// Stage t of a solve (d = d_{t−1}), exploiting the structure of design notes §2:
-/// 1. V = [G_{t,u^i}ᵀ Q^i]_i (m × p) and V G_t give the rows of G_tᵀ Q^i G_t that H̃_t, g̃_t need;
-///    H̃_t = V G_{t,u} + [δ_i (P^i_{t+1})_{u^i,u}]_i + diag(R^{ii}) (eq. 2-1-1).
+/// 1. V = [G_{t,u^i}ᵀ Q^i]_i (m × p) and (V G_t)ᵀ give the rows of G_tᵀ Q^i G_t that H̃_t, g̃_t
+///    need; H̃_t = V G_{t,u} + [δ_i (P^i_{t+1})_{u^i,u}]_i + diag(R^{ii}) (eq. 2-1-1).
 ///    Each player's block (H̃_t)_{u^i,u^i} must be positive definite (checked by Cholesky), or the
 ///    stationary point is not a best response and the stage is reported as not convex.
 /// 2. H̃_t is factored once (LU) and inverted explicitly (it is m × m); κ₁(H̃_t) is checked
@@ -123,11 +122,16 @@ pub fn solve_flops(dims: &Dims, horizon: usize) -> f64 {
 /// 3. Ĝ = G_t 𝐊_t = G_{t,I} + G_{t,u} K_t, never multiplying by the identity block of 𝐊_t.
 /// 4. Per player, with M^i = R^i + δ_i P^i_22 (R^i = blockdiag_j R^{ij}) and
 ///    Z^i = ½ M^i K_t + δ_i P^i_21:
-///    P^i_t = δ_i P^i_11 + Ĝᵀ Q^i Ĝ + K_tᵀ Z^i + Z^{iᵀ} K_t (eq. 1-3), only its lower triangle,
+///    P^i_t = δ_i P^i_11 + Ĝᵀ Q^i Ĝ + K_tᵀ Z^i + Z^{iᵀ} K_t (eq. 1-3), only its upper triangle,
 ///    in place over P^i_11 (one triangular product of inner size p + 2m);
 ///    S^i_t = δ_i(S^i_1 + P^i_12 L_t) + Ĝᵀ Q^i e^i + K_tᵀ (M^i L_t + δ_i S^i_2) (eq. 1-4);
 ///    w^i_t = ½ e^{iᵀ}Q^i e^i + ½ L_tᵀ M^i L_t + δ_i L_tᵀ S^i_2 + δ_i w^i_{t+1} (eq. 1-5),
 ///    with e^i = G_{t,u} L_t − l^i_t.
+///
+/// Layout: everything a stage reads or writes in O(d) is a contiguous column of length d. P^i is
+/// kept as its upper triangle, so P^i_12 = (P^i_21)ᵀ is m whole columns; K_t is stored as K_tᵀ
+/// (d × m); the factors of the P update are [Ĝᵀ | K_tᵀ | Zᵀ] and [(Q^iĜ)ᵀ | Zᵀ | K_tᵀ]
+/// (d × (p + 2m)); G_t comes as G_tᵀ from the predictors.
 ///
 /// Cost per stage: N(p + 2m)d² + O(N(p² + m²)d) flops ([`solve_flops`]), so O(N(p+m)T³m²)
 /// per solve. Memory: one d_max × d_max matrix per player (P is updated in place, so no second
@@ -137,26 +141,28 @@ pub struct Solver {
     dims: Dims,
     offsets: Vec<usize>,
     settings: SolverSettings,
-    /// Lower triangle of P^i up to a factor: P^i = scale_i · p[i] (the leading d_t × d_t block
+    /// Upper triangle of P^i up to a factor: P^i = scale_i · p[i] (the leading d_t × d_t block
     /// is live). The factor carries the discount δ_i of each stage, so that the update
     /// P^i_t = δ_i P^i_11 + (product) never needs a separate pass over the triangle.
     p: Vec<Mat<f64>>,
     scale: Vec<f64>,
     s: Vec<Col<f64>>,
     w: Vec<f64>,
-    /// K_t for t = 1..T_max (m × d_{t−1} each) and L_t as the columns of `l`.
-    k: Vec<Mat<f64>>,
+    /// K_tᵀ for t = 1..T_max (d_{t−1} × m each) and L_t as the columns of `l`.
+    kt: Vec<Mat<f64>>,
     l: Mat<f64>,
-    /// Stage scratch.
+    /// Stage scratch: V (m × p), (V G_t)ᵀ (d_t × m), H̃_t.
     v: Mat<f64>,
-    vg: Mat<f64>,
+    vgt: Mat<f64>,
     h: Mat<f64>,
     /// H̃_t^{-1}, κ₁(H̃_t) and the own-block test.
     inv: StageInverse,
-    rhs: Mat<f64>,
-    /// [Ĝ; K; Z] and [QĜ; Z; K] ((p + 2m) × d_max): the factors of the P update.
-    lhs: Mat<f64>,
-    rhs_p: Mat<f64>,
+    /// g̃_tᵀ (d × m) and g̃'_t.
+    rhs_k: Mat<f64>,
+    rhs_l: Col<f64>,
+    /// [Ĝᵀ | Kᵀ | Zᵀ] and [(QĜ)ᵀ | Zᵀ | Kᵀ] (d_max × (p + 2m)): the factors of the P update.
+    left: Mat<f64>,
+    right: Mat<f64>,
     m_i: Mat<f64>,
     gul: Col<f64>,
     e: Col<f64>,
@@ -192,15 +198,16 @@ impl Solver {
             scale: vec![1.0; n],
             s: (0..n).map(|_| Col::zeros(d_max)).collect(),
             w: vec![0.0; n],
-            k: (1..=dims.t_max).map(|t| Mat::zeros(m, dims.d(t))).collect(),
+            kt: (1..=dims.t_max).map(|t| Mat::zeros(dims.d(t), m)).collect(),
             l: Mat::zeros(m, dims.t_max),
             v: Mat::zeros(m, p),
-            vg: Mat::zeros(m, d_max),
+            vgt: Mat::zeros(d_max, m),
             h: Mat::zeros(m, m),
             inv: StageInverse::new(m),
-            rhs: Mat::zeros(m, d_max + 1),
-            lhs: Mat::zeros(p + 2 * m, d_max),
-            rhs_p: Mat::zeros(p + 2 * m, d_max),
+            rhs_k: Mat::zeros(d_max, m),
+            rhs_l: Col::zeros(m),
+            left: Mat::zeros(d_max, p + 2 * m),
+            right: Mat::zeros(d_max, p + 2 * m),
             m_i: Mat::zeros(m, m),
             gul: Col::zeros(p),
             e: Col::zeros(p),
@@ -324,49 +331,46 @@ impl Solver {
         let p = self.dims.outputs;
         let d = self.dims.d(t);
         let dt = d + m;
-        let g = pred.g(t);
-        let (g_i, g_u) = (g.get(.., ..d), g.get(.., d..));
+        // G_tᵀ (d_t × p), column-major: its first d rows are G_{t,I}ᵀ, the last m are G_{t,u}ᵀ.
+        let gt = pred.g(t).transpose();
+        let (g_it, g_ut) = (gt.get(..d, ..), gt.get(d.., ..));
 
-        // 1. V = [G_{u^i}ᵀ Q^i]_i, VG, H̃_t and the right-hand sides [g̃ | g̃'].
+        // 1. V = [G_{u^i}ᵀ Q^i]_i, (VG)ᵀ, H̃_t and the right-hand sides [g̃ | g̃'].
         for (i, pl) in costs.players.iter().enumerate() {
-            let (o, mi) = (self.offsets[i], pl.inputs);
-            matmul(
-                self.v.get_mut(o..o + mi, ..),
-                Accum::Replace,
-                g_u.get(.., o..o + mi).transpose(),
-                &pl.q,
-                1.0,
-                par,
-            );
+            let o = self.offsets[i];
+            for r in o..o + pl.inputs {
+                for k in 0..p {
+                    self.v[(r, k)] = (0..p).map(|a| g_ut[(r, a)] * pl.q[(a, k)]).sum();
+                }
+            }
         }
-        let mut vg = self.vg.get_mut(.., ..dt);
-        matmul(vg.rb_mut(), Accum::Replace, &self.v, g, 1.0, par);
+        combine_columns(self.vgt.get_mut(..dt, ..), gt, self.v.transpose(), false);
+        let vgt = self.vgt.get(..dt, ..);
         for (i, pl) in costs.players.iter().enumerate() {
             let (o, mi, delta) = (self.offsets[i], pl.inputs, pl.discount);
             let pi = self.p[i].as_ref();
             // δ_i P^i_{t+1} = δ_i scale_i · (stored triangle).
             let dp = delta * self.scale[i];
             let l_t = pl.reference.at(t).expect("reference length checked");
-            // g̃ rows: −(G_tᵀQ^iG_t)_{u^i, ..d} − δ (P^i_{t+1})_{u^i, ..d}, column by column.
-            let rhs_i = self.rhs.get_mut(o..o + mi, ..d);
-            if last {
-                zip!(rhs_i, vg.rb().get(o..o + mi, ..d)).for_each(|unzip!(r, v)| *r = -*v);
-            } else {
-                zip!(
-                    rhs_i,
-                    vg.rb().get(o..o + mi, ..d),
-                    pi.get(d + o..d + o + mi, ..d)
-                )
-                .for_each(|unzip!(r, v, q)| *r = -*v - dp * *q);
-            }
             for r in o..o + mi {
+                // g̃ column: −(G_tᵀQ^iG_t)_{..d, u^i} − δ (P^i_{t+1})_{..d, u^i}.
+                let rhs = col_slice_mut(self.rhs_k.as_mut(), r, d);
+                let vg = col_slice(vgt, r, d);
+                if last {
+                    rhs.iter_mut().zip(vg).for_each(|(y, v)| *y = -v);
+                } else {
+                    let p12 = col_slice(pi, d + r, d);
+                    for ((y, v), q) in rhs.iter_mut().zip(vg).zip(p12) {
+                        *y = -v - dp * q;
+                    }
+                }
                 for c in 0..m {
                     let p22 = if last { 0.0 } else { sym(pi, d + r, d + c) };
-                    self.h[(r, c)] = vg[(r, d + c)] + dp * p22;
+                    self.h[(r, c)] = vgt[(d + c, r)] + dp * p22;
                 }
                 let s2 = if last { 0.0 } else { self.s[i][d + r] };
                 let vl: f64 = (0..p).map(|k| self.v[(r, k)] * l_t[k]).sum();
-                self.rhs[(r, d)] = vl - delta * s2;
+                self.rhs_l[r] = vl - delta * s2;
             }
             let rii = &pl.r[i];
             for r in 0..mi {
@@ -391,7 +395,8 @@ impl Solver {
             }
         }
 
-        // 2. Factor H̃_t once, judge it, and solve for K_t and L_t together.
+        // 2. Factor H̃_t once, judge it, and solve for K_t and L_t together:
+        // K_tᵀ = g̃ᵀ H̃_t^{-ᵀ} straight into the left factor, L_t = H̃_t^{-1} g̃'.
         let kappa = self.inv.invert(self.h.as_ref());
         if !(kappa.is_finite() && kappa <= self.settings.max_condition) {
             return Err(BackwardError::Singular {
@@ -400,40 +405,31 @@ impl Solver {
                 limit: self.settings.max_condition,
             });
         }
-        let k_t = &mut self.k[t - 1];
-        matmul(
-            k_t.as_mut(),
-            Accum::Replace,
-            self.inv.inverse(),
-            self.rhs.get(.., ..d),
-            1.0,
-            par,
+        let (ghat_t, rest) = self.left.get_mut(..d, ..).split_at_col_mut(p);
+        let (mut k_left, _) = rest.split_at_col_mut(m);
+        let inv = self.inv.inverse();
+        combine_columns(
+            k_left.rb_mut(),
+            self.rhs_k.get(..d, ..),
+            inv.transpose(),
+            false,
         );
-        matmul(
-            self.l.col_mut(t - 1).as_mat_mut(),
-            Accum::Replace,
-            self.inv.inverse(),
-            self.rhs.get(.., d..d + 1),
-            1.0,
-            par,
-        );
-        let k_t = self.k[t - 1].as_ref();
+        for r in 0..m {
+            self.l[(r, t - 1)] = (0..m).map(|c| inv[(r, c)] * self.rhs_l[c]).sum();
+        }
+        self.kt[t - 1].copy_from(k_left.rb());
+        self.right
+            .get_mut(..d, p + m..p + 2 * m)
+            .copy_from(k_left.rb());
         let l_t = self.l.col(t - 1);
 
-        // 3. Ĝ = G_I + G_u K into the first p rows of the left factor; K into both factors.
-        let (mut ghat, mut rest) = self.lhs.get_mut(.., ..d).split_at_row_mut(p);
-        ghat.copy_from(g_i);
-        matmul(ghat.rb_mut(), Accum::Add, g_u, k_t, 1.0, par);
-        rest.rb_mut().get_mut(..m, ..).copy_from(k_t);
-        self.rhs_p.get_mut(p + m..p + 2 * m, ..d).copy_from(k_t);
-        matmul(
-            self.gul.as_mat_mut(),
-            Accum::Replace,
-            g_u,
-            l_t.as_mat(),
-            1.0,
-            par,
-        );
+        // 3. Ĝᵀ = G_Iᵀ + K_tᵀ G_uᵀ into the first p columns of the left factor; G_u L_t.
+        let mut ghat_t = ghat_t;
+        ghat_t.copy_from(g_it);
+        combine_columns(ghat_t, k_left.rb(), g_ut, true);
+        for k in 0..p {
+            self.gul[k] = (0..m).map(|r| g_ut[(r, k)] * l_t[r]).sum();
+        }
 
         // 4. Value updates per player.
         for (i, pl) in costs.players.iter().enumerate() {
@@ -463,22 +459,12 @@ impl Solver {
             for k in 0..p {
                 self.e[k] = self.gul[k] - l_ref[k];
             }
-            matmul(
-                self.qe.as_mat_mut(),
-                Accum::Replace,
-                &pl.q,
-                self.e.as_mat(),
-                1.0,
-                par,
-            );
-            matmul(
-                self.a.as_mat_mut(),
-                Accum::Replace,
-                &self.m_i,
-                l_t.as_mat(),
-                1.0,
-                par,
-            );
+            for a in 0..p {
+                self.qe[a] = (0..p).map(|b| pl.q[(a, b)] * self.e[b]).sum();
+            }
+            for r in 0..m {
+                self.a[r] = (0..m).map(|c| self.m_i[(r, c)] * l_t[c]).sum();
+            }
             let half_lml = 0.5 * dot(l_t, self.a.as_ref());
             let mut s2_l = 0.0;
             if !last {
@@ -492,54 +478,58 @@ impl Solver {
             self.w[i] =
                 0.5 * dot(self.e.as_ref(), self.qe.as_ref()) + half_lml + delta * (s2_l + w_next);
 
-            // S^i_t (eq. 1-4), in place over S^i_1: δ(S_1 + P_21ᵀ L) + Ĝᵀ Qe + Kᵀ a.
+            // S^i_t (eq. 1-4), in place over S^i_1: δ(S_1 + P_12 L) + Ĝᵀ Qe + Kᵀ a, as axpys
+            // over whole columns.
             {
-                let qe = contiguous(self.qe.as_ref());
-                let a = contiguous(self.a.as_ref());
-                let l = contiguous(l_t);
-                let (lhs, pi, kt) = (&self.lhs, &self.p[i], &self.k[t - 1]);
-                let s = self.s[i]
-                    .as_mut()
-                    .try_as_col_major_mut()
-                    .expect("contiguous")
-                    .as_slice_mut();
-                for (c, sc) in s[..d].iter_mut().enumerate() {
-                    let mut acc = dot_slices(&lhs.col_as_slice(c)[..p], qe);
-                    acc += dot_slices(kt.col_as_slice(c), a);
-                    if !last {
-                        let p12l = dot_slices(&pi.col_as_slice(c)[d..d + m], l);
-                        acc += delta * *sc + dp * p12l;
+                let (left, pi) = (self.left.as_ref(), self.p[i].as_ref());
+                let s = col_slice_mut(self.s[i].as_mut().as_mat_mut(), 0, d);
+                if last {
+                    s.fill(0.0);
+                } else {
+                    s.iter_mut().for_each(|x| *x *= delta);
+                    for r in 0..m {
+                        axpy(s, dp * l_t[r], col_slice(pi, d + r, d));
                     }
-                    *sc = acc;
+                }
+                for k in 0..p {
+                    axpy(s, self.qe[k], col_slice(left, k, d));
+                }
+                for r in 0..m {
+                    axpy(s, self.a[r], col_slice(left, p + r, d));
                 }
             }
 
-            // Z = ½ M K + δ P_21 into the last m rows of the left factor and the middle rows of
-            // the right one; QĜ into the first p rows of the right one.
+            // Zᵀ = ½ Kᵀ M + δ P_12 into the last m columns of the left factor and the middle
+            // ones of the right; (QĜ)ᵀ = Ĝᵀ Q into the first p columns of the right one.
             {
-                let (top, mut z) = self.lhs.get_mut(.., ..d).split_at_row_mut(p + m);
-                matmul(z.rb_mut(), Accum::Replace, &self.m_i, k_t, 0.5, par);
-                if !last {
-                    let p21 = self.p[i].get(d..d + m, ..d);
-                    zip!(z.rb_mut(), p21).for_each(|unzip!(z, q)| *z += dp * *q);
+                let (head, mut zt) = self.left.get_mut(..d, ..).split_at_col_mut(p + m);
+                for c in 0..m {
+                    let z = col_slice_mut(zt.rb_mut(), c, d);
+                    if last {
+                        z.fill(0.0);
+                    } else {
+                        z.copy_from_slice(col_slice(self.p[i].as_ref(), d + c, d));
+                        z.iter_mut().for_each(|x| *x *= dp);
+                    }
+                    for r in 0..m {
+                        axpy(z, 0.5 * self.m_i[(r, c)], col_slice(head.rb(), p + r, d));
+                    }
                 }
-                self.rhs_p.get_mut(p..p + m, ..d).copy_from(z.rb());
-                matmul(
-                    self.rhs_p.get_mut(..p, ..d),
-                    Accum::Replace,
-                    &pl.q,
-                    top.rb().get(..p, ..),
-                    1.0,
-                    par,
+                self.right.get_mut(..d, p..p + m).copy_from(zt.rb());
+                combine_columns(
+                    self.right.get_mut(..d, ..p),
+                    head.rb().get(.., ..p),
+                    pl.q.as_ref(),
+                    false,
                 );
             }
 
-            // P^i_t = δ P_11 + lower([Ĝ; K; Z]ᵀ [QĜ; Z; K]) (eq. 1-3), in place. With
-            // P^i_{t+1} = scale · stored, P^i_t = (δ scale) · (stored_11 + product / (δ scale)):
-            // one triangular product accumulates into the stored triangle and the factor takes
-            // δ, so the triangle is never rescaled in a separate pass. At t = T (P_{T+1} = 0)
-            // the product replaces the triangle. Should the factor leave [2^-500, 2^500], the
-            // triangle absorbs it once.
+            // P^i_t = δ P_11 + upper([Ĝᵀ | Kᵀ | Zᵀ] [(QĜ)ᵀ | Zᵀ | Kᵀ]ᵀ) (eq. 1-3), in place.
+            // With P^i_{t+1} = scale · stored, P^i_t = (δ scale) · (stored_11 + product /
+            // (δ scale)): one triangular product accumulates into the stored triangle and the
+            // factor takes δ, so the triangle is never rescaled in a separate pass. At t = T
+            // (P_{T+1} = 0) the product replaces the triangle. Should the factor leave
+            // [2^-500, 2^500], the triangle absorbs it once.
             let mut p11 = self.p[i].get_mut(..d, ..d);
             let (accum, alpha) = if last {
                 self.scale[i] = 1.0;
@@ -548,17 +538,17 @@ impl Solver {
                 self.scale[i] = dp;
                 (Accum::Add, 1.0 / dp)
             } else {
-                scale_lower(p11.rb_mut(), dp);
+                scale_upper(p11.rb_mut(), dp);
                 self.scale[i] = 1.0;
                 (Accum::Add, 1.0)
             };
             triangular::matmul(
                 p11,
-                BlockStructure::TriangularLower,
+                BlockStructure::TriangularUpper,
                 accum,
-                self.lhs.get(.., ..d).transpose(),
+                self.left.get(..d, ..),
                 BlockStructure::Rectangular,
-                self.rhs_p.get(.., ..d),
+                self.right.get(..d, ..).transpose(),
                 BlockStructure::Rectangular,
                 alpha,
                 par,
@@ -577,14 +567,14 @@ impl Solver {
         self.solved
     }
 
-    /// K_t of the last solve (m × d_{t−1}).
+    /// K_t of the last solve (m × d_{t−1}; a row-major view, K_tᵀ is what is stored).
     pub fn k(&self, t: usize) -> MatRef<'_, f64> {
         assert!(
             t >= 1 && t <= self.solved,
             "stage {t} outside the last solve (horizon {})",
             self.solved
         );
-        self.k[t - 1].as_ref()
+        self.kt[t - 1].transpose()
     }
 
     /// L_t of the last solve (m entries).
@@ -604,7 +594,7 @@ impl Solver {
         let mut quad = 0.0;
         for c in 0..d {
             quad += p[(c, c)] * u0[c] * u0[c];
-            for r in c + 1..d {
+            for r in 0..c {
                 quad += 2.0 * p[(r, c)] * u0[r] * u0[c];
             }
         }
@@ -644,10 +634,10 @@ impl Solver {
     }
 }
 
-/// Entry (r, c) of a symmetric matrix kept as its lower triangle.
+/// Entry (r, c) of a symmetric matrix kept as its upper triangle.
 #[inline]
 fn sym(a: MatRef<'_, f64>, r: usize, c: usize) -> f64 {
-    if r >= c {
+    if r <= c {
         a[(r, c)]
     } else {
         a[(c, r)]
@@ -659,26 +649,64 @@ fn sym(a: MatRef<'_, f64>, r: usize, c: usize) -> f64 {
 const SCALE_MIN: f64 = 3.054936363499605e-151;
 const SCALE_MAX: f64 = 3.273390607896142e150;
 
-/// Multiplies the lower triangle by `by`.
-fn scale_lower(mut a: MatMut<'_, f64>, by: f64) {
-    let n = a.nrows();
+/// Multiplies the upper triangle by `by`.
+fn scale_upper(mut a: MatMut<'_, f64>, by: f64) {
     for c in 0..a.ncols() {
-        let col = a.rb_mut().col_mut(c).subrows_mut(c, n - c);
-        for x in col.iter_mut() {
-            *x *= by;
+        col_slice_mut(a.rb_mut(), c, c + 1)
+            .iter_mut()
+            .for_each(|x| *x *= by);
+    }
+}
+
+/// The first `len` entries of column `c` (every column of a `Mat` has unit stride).
+#[inline]
+fn col_slice(a: MatRef<'_, f64>, c: usize, len: usize) -> &[f64] {
+    &a.col(c)
+        .try_as_col_major()
+        .expect("contiguous column")
+        .as_slice()[..len]
+}
+
+/// The first `len` entries of column `c`, mutable.
+#[inline]
+fn col_slice_mut(a: MatMut<'_, f64>, c: usize, len: usize) -> &mut [f64] {
+    &mut a
+        .col_mut(c)
+        .try_as_col_major_mut()
+        .expect("contiguous column")
+        .as_slice_mut()[..len]
+}
+
+/// out = x·c, or out += x·c with `accumulate`: each column of `out` a sum of whole columns of
+/// `x` (d × b, contiguous columns) weighted by a column of the small b × a matrix `c`. For the
+/// tall, thin products of a stage (d × ≤ p + m times ≤ p + m × ≤ p) this beats a general
+/// matmul, whose set-up costs more than the O(d·a·b) work. Allocates nothing.
+fn combine_columns(
+    mut out: MatMut<'_, f64>,
+    x: MatRef<'_, f64>,
+    c: MatRef<'_, f64>,
+    accumulate: bool,
+) {
+    let d = out.nrows();
+    debug_assert_eq!(
+        (x.nrows(), x.ncols(), c.ncols()),
+        (d, c.nrows(), out.ncols())
+    );
+    for j in 0..out.ncols() {
+        let o = col_slice_mut(out.rb_mut(), j, d);
+        if !accumulate {
+            o.fill(0.0);
+        }
+        for k in 0..x.ncols() {
+            axpy(o, c[(k, j)], col_slice(x, k, d));
         }
     }
 }
 
-/// The entries of a column with unit stride (every column of a `Mat`, and `Col`s, have it).
-fn contiguous(a: ColRef<'_, f64>) -> &[f64] {
-    a.try_as_col_major().expect("contiguous column").as_slice()
-}
-
-/// Σ a_k b_k over the shorter of the two, in order.
+/// y += a·x over the shorter of the two.
 #[inline]
-fn dot_slices(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).fold(0.0, |acc, (x, y)| acc + x * y)
+fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
+    y.iter_mut().zip(x).for_each(|(y, x)| *y += a * x);
 }
 
 fn dot(a: ColRef<'_, f64>, b: ColRef<'_, f64>) -> f64 {
