@@ -5,6 +5,7 @@
 //! Cases: solve-paper-50, solve-paper-150, solve-paper-400, solve-large, solve-large-par,
 //! solve-grid-16, backward-50, backward-150, backward-150-1t, window-164, sweep-window-50,
 //! sweep-backward-50, sweep-backward-100 (Algorithm 2 with closed loops, as `ddgame sweep` runs it),
+//! closed-loop-1000 (one closed loop of M = 1000 steps, paper gains at T = 50),
 //! predictors-paper (= predictors-500-100), predictors-SAMPLES-TMAX,
 //! oracle-infinite.
 
@@ -80,7 +81,7 @@ fn main() {
                     black_box(s.solve(&prep.pred, prep.costs(), 25).unwrap());
                 })
             }
-            "backward-50" | "backward-150" | "backward-150-1t" => {
+            "backward-50" | "backward-100" | "backward-150" | "backward-150-1t" => {
                 let t: usize = case.split('-').nth(1).unwrap().parse().unwrap();
                 let k = if case.ends_with("1t") { 1 } else { 2 };
                 let pool = rayon::ThreadPoolBuilder::new()
@@ -117,6 +118,24 @@ fn main() {
                         ddgame_horizon::sweep(&prep.pred, prep.costs(), z0.as_ref(), &opts, None)
                             .unwrap(),
                     );
+                })
+            }
+            "closed-loop-1000" => {
+                let prep = paper(500, 164);
+                let z0 = prep.z0.clone().unwrap();
+                let gains =
+                    ddgame_horizon::window_gains(&prep.pred, prep.costs(), 50, 1e12).unwrap();
+                let w = ddgame_horizon::WindowDynamics::new(&prep.pred);
+                best(rounds, 100, || {
+                    black_box(ddgame_horizon::closed_loop(
+                        &w,
+                        prep.costs(),
+                        gains.k[49].as_ref(),
+                        gains.l[49].as_ref(),
+                        z0.as_ref(),
+                        1000,
+                        false,
+                    ));
                 })
             }
             "window-164" => {

@@ -48,7 +48,12 @@ pub fn closed_loop(
             .flat_map(|r| (0..a.ncols()).map(move |c| a[(r, c)]))
             .collect()
     };
-    let (kr, gzr, gur) = (rows(k), rows(w.g_z.as_ref()), rows(w.g_u.as_ref()));
+    // y_k = G_z z + G_u (K z + L) = (G_z + G_u K) z + G_u L: with the closed-loop output map
+    // the outputs of a step no longer wait for its inputs.
+    let (kr, ayr) = (rows(k), rows((&w.g_z + &w.g_u * k).as_ref()));
+    let by: Vec<f64> = (0..p)
+        .map(|r| (0..m).map(|c| w.g_u[(r, c)] * l[c]).sum())
+        .collect();
     let qs: Vec<Vec<f64>> = costs.players.iter().map(|pl| rows(pl.q.as_ref())).collect();
     let rs: Vec<Vec<Vec<f64>>> = costs
         .players
@@ -79,7 +84,7 @@ pub fn closed_loop(
             u[r] = lv[r] + dot(&kr[r * d0..(r + 1) * d0], &z);
         }
         for r in 0..p {
-            y[r] = dot(&gzr[r * d0..(r + 1) * d0], &z) + dot(&gur[r * m..(r + 1) * m], &u);
+            y[r] = by[r] + dot(&ayr[r * d0..(r + 1) * d0], &z);
         }
         // A closed loop that has left the floating-point range has no more steps to show.
         if !(u.iter().all(|x| x.is_finite()) && y.iter().all(|x| x.is_finite())) {
