@@ -3,7 +3,8 @@
 //! (`benches/ab.sh OLD NEW CASE…`). Prints `CASE seconds` (fastest of `--rounds`).
 //!
 //! Cases: solve-paper-50, solve-paper-150, solve-paper-400, solve-large, solve-large-par,
-//! solve-grid-16, backward-50, backward-150, backward-150-1t, window-164, sweep-window-50,
+//! solve-grid-16, backward-TMAX and backward-TMAX-1t (e.g. backward-50, backward-150-1t),
+//! window-164, sweep-window-50,
 //! sweep-backward-50, sweep-backward-100 (Algorithm 2 with closed loops, as `ddgame sweep` runs it),
 //! closed-loop-1000 (one closed loop of M = 1000 steps, paper gains at T = 50),
 //! predictors-paper (= predictors-500-100), predictors-SAMPLES-TMAX,
@@ -81,7 +82,7 @@ fn main() {
                     black_box(s.solve(&prep.pred, prep.costs(), 25).unwrap());
                 })
             }
-            "backward-50" | "backward-100" | "backward-150" | "backward-150-1t" => {
+            c if c.starts_with("backward-") => {
                 let t: usize = case.split('-').nth(1).unwrap().parse().unwrap();
                 let k = if case.ends_with("1t") { 1 } else { 2 };
                 let pool = rayon::ThreadPoolBuilder::new()

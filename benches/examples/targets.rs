@@ -341,7 +341,14 @@ fn main() {
             let (mut t1, mut t2, mut c1, mut c2, mut max2) =
                 (f64::INFINITY, f64::INFINITY, 0.0, 0.0, 0.0);
             let mut idle = f64::INFINITY;
-            for _ in 0..rounds + 2 {
+            // A 2-thread round of T = 1..50 lasts about 0.1 s, short enough for one tenant's
+            // burst to spoil it: more rounds for the short sweep.
+            let sweep_rounds = if t_max == 50 {
+                3 * rounds + 2
+            } else {
+                rounds + 2
+            };
+            for _ in 0..sweep_rounds {
                 idle = idle.min(wait_quiet(5));
                 let (w, c, _) = run(&one);
                 if w < t1 {
