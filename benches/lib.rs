@@ -204,8 +204,8 @@ pub fn qr_flops(rows: usize, cols: usize) -> f64 {
     2.0 * c * c * (r - c / 3.0)
 }
 
-/// Flops of the lower triangle of a d × k × d product (multiply-adds counted as 2): k·d(d + 1).
-pub fn lower_product_flops(d: usize, k: usize) -> f64 {
+/// Flops of one triangle of a d × k × d product (multiply-adds counted as 2): k·d(d + 1).
+pub fn triangle_product_flops(d: usize, k: usize) -> f64 {
     (k * d * (d + 1)) as f64
 }
 

@@ -309,11 +309,11 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
          lambda t: f"{fmt_t(t['a'])} vs {fmt_t(t['b'])}: **{t['ratio']:.2f}×** the QR", "≤ 3×")
     trow("large game solve vs faer `matmul` (sequential)", "large_solve_vs_matmul_seq",
          lambda t: f"{t['a']:.2f} vs {t['b']:.2f} GFLOP/s: **{100 * t['ratio']:.0f} %**", "≥ 30 %")
-    trow("large game solve vs faer triangular matmul (sequential)", "large_solve_vs_lower_matmul_seq",
+    trow("large game solve vs faer triangular matmul (sequential)", "large_solve_vs_upper_matmul_seq",
          lambda t: f"{t['a']:.2f} vs {t['b']:.2f} GFLOP/s: {100 * t['ratio']:.0f} %", "report")
     trow("large game solve vs faer `matmul` (`Par::rayon(2)`)", "large_solve_vs_matmul_rayon2",
          lambda t: f"{t['a']:.2f} vs {t['b']:.2f} GFLOP/s: **{100 * t['ratio']:.0f} %**", "≥ 30 %")
-    trow("large game solve vs faer triangular matmul (`Par::rayon(2)`)", "large_solve_vs_lower_matmul_rayon2",
+    trow("large game solve vs faer triangular matmul (`Par::rayon(2)`)", "large_solve_vs_upper_matmul_rayon2",
          lambda t: f"{t['a']:.2f} vs {t['b']:.2f} GFLOP/s: {100 * t['ratio']:.0f} %", "report")
     for tm, goal in ((50, "report"), (150, "≥ 100×"), (400, "≥ 1000×")):
         trow(f"window vs backward gains, T = 1..{tm}", f"window_vs_backward_{tm}",
@@ -394,16 +394,16 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
     table("Large game (N = 8, m_i = 1, p = 4, n = 6, T_ini = 3, T = 200) and faer's matmul", [
         ("solve, `Par::Seq`", "d_T = 1628", "solve_large/seq", gf),
         ("solve, `Par::rayon(2)`", "d_T = 1628", "solve_large/rayon2", gf),
-        ("faer lower-triangular matmul, seq", "1636 × 20 × 1636", "matmul_ref/lower_seq/1636", gf),
+        ("faer upper-triangular matmul, seq", "1636 × 20 × 1636", "matmul_ref/upper_seq/1636", gf),
         ("faer `matmul`, seq", "1636 × 20 × 1636", "matmul_ref/full_seq/1636", gf),
-        ("faer lower-triangular matmul, rayon(2)", "1636 × 20 × 1636", "matmul_ref/lower_rayon2/1636", gf),
+        ("faer upper-triangular matmul, rayon(2)", "1636 × 20 × 1636", "matmul_ref/upper_rayon2/1636", gf),
         ("faer `matmul`, rayon(2)", "1636 × 20 × 1636", "matmul_ref/full_rayon2/1636", gf),
-        ("faer lower-triangular matmul, seq", "818 × 20 × 818", "matmul_ref/lower_seq/818", gf),
+        ("faer upper-triangular matmul, seq", "818 × 20 × 818", "matmul_ref/upper_seq/818", gf),
         ("faer `matmul`, seq", "818 × 20 × 818", "matmul_ref/full_seq/818", gf),
-        ("faer lower-triangular matmul, rayon(2)", "818 × 20 × 818", "matmul_ref/lower_rayon2/818", gf),
+        ("faer upper-triangular matmul, rayon(2)", "818 × 20 × 818", "matmul_ref/upper_rayon2/818", gf),
         ("faer `matmul`, rayon(2)", "818 × 20 × 818", "matmul_ref/full_rayon2/818", gf),
-    ], "The triangular product is the call the solver makes for P^i_t (lower triangle of "
-       "[Ĝ; K; Z]ᵀ[QĜ; Z; K], the left factor stored transposed), counted as k·d(d+1) flops; the full "
+    ], "The triangular product is the call the solver makes for P^i_t (upper triangle of "
+       "[Ĝᵀ | Kᵀ | Zᵀ][(QĜ)ᵀ | Zᵀ | Kᵀ]ᵀ, both factors d × k columns), counted as k·d(d+1) flops; the full "
        "product of the same operands is counted as 2·k·d².")
     table("Sweeps: first-stage gains of every horizon T = 1..T_max (paper, 500 samples; 400: 2000 samples)",
           [(f"`backward_gains`, T_max = {t}", "", f"gains/backward/{t}", gf) for t in (25, 50, 100, 150)]

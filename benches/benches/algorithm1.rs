@@ -9,7 +9,7 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use ddgame_backward::{solve_flops, SolverSettings};
-use ddgame_benches::{full_product_flops, lower_product_flops, paper, shaped, Shape, LARGE};
+use ddgame_benches::{full_product_flops, paper, shaped, triangle_product_flops, Shape, LARGE};
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::{Accum, Mat, Par};
@@ -67,9 +67,9 @@ fn shape_grid(c: &mut Criterion) {
 }
 
 /// The large game (N = 8, m_i = 1, p = 4, n = 6, T_ini = 3, T = 200) sequential and on two
-/// threads, and faer's matmul at the solver's P-update shape: the lower triangle of
-/// d × (p + 2m) × d with d = d_{T+1} = 1636 and d = 818 (half way), the left factor stored
-/// transposed as in the solver; plus the full rectangular product of the same shape.
+/// threads, and faer's matmul at the solver's P-update shape: the upper triangle of
+/// d × (p + 2m) × d with d = d_{T+1} = 1636 and d = 818 (half way), both factors stored as
+/// d × (p + 2m) columns as in the solver; plus the full rectangular product of the same shape.
 fn large_game(c: &mut Criterion) {
     let (prep, _) = shaped(LARGE, 1);
     let t = LARGE.horizon;
@@ -102,20 +102,21 @@ fn large_game(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(200))
         .measurement_time(Duration::from_secs(1));
     for d in [1636, 818] {
-        let lhs = Mat::<f64>::from_fn(k, d, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
-        let rhs = Mat::<f64>::from_fn(k, d, |i, j| ((i * 5 + j * 2) % 13) as f64 - 6.0);
+        // The solver's layout: both factors d × k, column-major; the product left · rightᵀ.
+        let left = Mat::<f64>::from_fn(d, k, |j, i| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+        let right = Mat::<f64>::from_fn(d, k, |j, i| ((i * 5 + j * 2) % 13) as f64 - 6.0);
         let mut dst = Mat::<f64>::zeros(d, d);
         for (name, par) in [("seq", Par::Seq), ("rayon2", Par::rayon(2))] {
-            g.throughput(Throughput::Elements(lower_product_flops(d, k) as u64));
-            g.bench_function(BenchmarkId::new(format!("lower_{name}"), d), |b| {
+            g.throughput(Throughput::Elements(triangle_product_flops(d, k) as u64));
+            g.bench_function(BenchmarkId::new(format!("upper_{name}"), d), |b| {
                 b.iter(|| {
                     triangular::matmul(
                         dst.as_mut(),
-                        BlockStructure::TriangularLower,
+                        BlockStructure::TriangularUpper,
                         Accum::Add,
-                        lhs.transpose(),
+                        left.as_ref(),
                         BlockStructure::Rectangular,
-                        rhs.as_ref(),
+                        right.transpose(),
                         BlockStructure::Rectangular,
                         1.0,
                         par,
@@ -128,8 +129,8 @@ fn large_game(c: &mut Criterion) {
                     matmul(
                         dst.as_mut(),
                         Accum::Add,
-                        lhs.transpose(),
-                        rhs.as_ref(),
+                        left.as_ref(),
+                        right.transpose(),
                         1.0,
                         par,
                     )

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use ddgame_backward::{solve_flops, SolverSettings};
 use ddgame_benches::{
-    full_product_flops, lower_product_flops, paper, paper_data, shaped, thin_qr, LARGE,
+    full_product_flops, paper, paper_data, shaped, thin_qr, triangle_product_flops, LARGE,
 };
 use ddgame_hankel::{hankel_transposed, Predictors, RankOptions, RowLayout, Tolerance};
 use faer::linalg::matmul::matmul;
@@ -181,8 +181,9 @@ fn main() {
         let t = LARGE.horizon;
         let k = LARGE.outputs + 2 * LARGE.m();
         let d = prep.dims(t).d(t + 1);
-        let lhs = Mat::<f64>::from_fn(k, d, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
-        let rhs = Mat::<f64>::from_fn(k, d, |i, j| ((i * 5 + j * 2) % 13) as f64 - 6.0);
+        // The solver's layout: both factors d × k, column-major; the product left · rightᵀ.
+        let left = Mat::<f64>::from_fn(d, k, |j, i| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+        let right = Mat::<f64>::from_fn(d, k, |j, i| ((i * 5 + j * 2) % 13) as f64 - 6.0);
         let mut dst = Mat::<f64>::zeros(d, d);
         for (label, par) in [("seq", Par::Seq), ("rayon2", Par::rayon(2))] {
             let mut solver = prep.solver(
@@ -204,11 +205,11 @@ fn main() {
                 tl = tl.min(time(20, || {
                     triangular::matmul(
                         dst.as_mut(),
-                        BlockStructure::TriangularLower,
+                        BlockStructure::TriangularUpper,
                         Accum::Add,
-                        lhs.transpose(),
+                        left.as_ref(),
                         BlockStructure::Rectangular,
-                        rhs.as_ref(),
+                        right.transpose(),
                         BlockStructure::Rectangular,
                         1.0,
                         par,
@@ -218,15 +219,15 @@ fn main() {
                     matmul(
                         dst.as_mut(),
                         Accum::Add,
-                        lhs.transpose(),
-                        rhs.as_ref(),
+                        left.as_ref(),
+                        right.transpose(),
                         1.0,
                         par,
                     )
                 }));
             }
             let gs = flops / ts * 1e-9;
-            let gl = lower_product_flops(d, k) / tl * 1e-9;
+            let gl = triangle_product_flops(d, k) / tl * 1e-9;
             let gf = full_product_flops(d, k) / tf * 1e-9;
             report(
                 &format!("large_solve_vs_matmul_{label}"),
@@ -238,8 +239,8 @@ fn main() {
                 gs / gf >= 0.30,
             );
             report(
-                &format!("large_solve_vs_lower_matmul_{label}"),
-                &format!("large game solve GFLOP/s (a) vs faer triangular (lower) matmul {d}x{k}x{d} GFLOP/s (b), {label}; ratio = a/b"),
+                &format!("large_solve_vs_upper_matmul_{label}"),
+                &format!("large game solve GFLOP/s (a) vs faer triangular (upper) matmul {d}x{k}x{d} GFLOP/s (b), {label}; ratio = a/b"),
                 gs,
                 gl,
                 gs / gl,

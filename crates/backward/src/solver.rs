@@ -89,7 +89,7 @@ pub struct SolveInfo {
 }
 
 /// Flop count of one solve of horizon `t` (multiply-adds counted as 2), the figure behind the
-/// benchmarks' GFLOP/s. Per stage with d = d_{t−1}: N players × [(p + 2m)d² for the lower
+/// benchmarks' GFLOP/s. Per stage with d = d_{t−1}: N players × [(p + 2m)d² for the upper
 /// triangle of P^i_t, 2p²d for Q^iĜ, 2m²d for Z^i] + 2mp·d_t for the rows G_{u}ᵀQG + 2pmd for Ĝ
 /// + 2m²(d + 1) for [K_t | L_t] + O(m³).
 pub fn solve_flops(dims: &Dims, horizon: usize) -> f64 {
