@@ -405,7 +405,7 @@ impl Solver {
                 limit: self.settings.max_condition,
             });
         }
-        let (ghat_t, rest) = self.left.get_mut(..d, ..).split_at_col_mut(p);
+        let (mut ghat_t, rest) = self.left.get_mut(..d, ..).split_at_col_mut(p);
         let (mut k_left, _) = rest.split_at_col_mut(m);
         let inv = self.inv.inverse();
         combine_columns(
@@ -424,7 +424,6 @@ impl Solver {
         let l_t = self.l.col(t - 1);
 
         // 3. Ĝᵀ = G_Iᵀ + K_tᵀ G_uᵀ into the first p columns of the left factor; G_u L_t.
-        let mut ghat_t = ghat_t;
         ghat_t.copy_from(g_it);
         combine_columns(ghat_t, k_left.rb(), g_ut, true);
         for k in 0..p {
