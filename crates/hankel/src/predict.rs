@@ -114,7 +114,7 @@ impl Predictors {
         }
         opts.admit(&format!("data matrix at L = {depth}"), n_rows, c)?;
 
-        let (z, past_sv) = triangle(data, depth, t_ini, c, n_rows)?;
+        let (z, past_sv) = triangle(data, depth, t_ini, c, n_rows, r0_rows)?;
         let k = z.ncols();
         let z_norm = z.norm_l2();
         let threshold = opts.tol.threshold(n_rows, c, z_norm);
@@ -331,9 +331,9 @@ fn triangle(
     t_ini: usize,
     c: usize,
     n_rows: usize,
+    r0_rows: usize,
 ) -> Result<(Mat<f64>, Vec<f64>), HankelError> {
     let mut xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
-    let r0_rows = n_rows / depth * t_ini;
     let past_sv = ddgame_pinv::singular_values(xt.get(.., ..r0_rows))?;
     let k = c.min(n_rows);
     let r = qr_upper(xt.as_mut(), qr_parallelism(c, n_rows));
