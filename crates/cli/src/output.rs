@@ -29,10 +29,6 @@ const CLAIM_PER_BYTE: usize = 16;
 /// Magic prefix of ddgame's bincode result files, followed by the result kind.
 pub const MAGIC: &[u8; 8] = b"DDGAME\x01\x00";
 
-fn config() -> impl bincode::config::Config {
-    bincode::config::standard().with_limit::<BINCODE_LIMIT>()
-}
-
 /// Decodes a `T` from the front of `bytes` with a limit that follows their length: the smallest
 /// power of four ≥ 16 × `bytes.len()` (at least 4 KiB, at most [`BINCODE_LIMIT`]).
 ///
@@ -71,11 +67,11 @@ fn decode_bounded<T: DeserializeOwned>(bytes: &[u8]) -> Result<(T, usize), Strin
 pub fn to_bincode<T: Serialize>(kind: &str, value: &T) -> Result<Vec<u8>, CliError> {
     let mut out = MAGIC.to_vec();
     out.extend(
-        bincode::serde::encode_to_vec(kind, config())
+        bincode::serde::encode_to_vec(kind, bincode::config::standard())
             .map_err(|e| CliError::input(e.to_string()))?,
     );
     out.extend(
-        bincode::serde::encode_to_vec(value, config())
+        bincode::serde::encode_to_vec(value, bincode::config::standard())
             .map_err(|e| CliError::input(format!("cannot encode the result: {e}")))?,
     );
     Ok(out)
