@@ -7,7 +7,9 @@ use ddgame_backward::{Dims, Solver, SolverSettings};
 use ddgame_game::{uniform_inputs, Costs, Player, Reference, Trajectory};
 use ddgame_hankel::{predictors_for_horizon, Predictors, RankOptions};
 use ddgame_testkit::sysdata::{rng, uniform};
-use faer::{Col, Mat};
+use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::{self, BlockStructure};
+use faer::{Accum, Col, Mat, Par};
 
 pub use ddgame_testkit::paper_game;
 
@@ -202,6 +204,42 @@ pub fn paper_data(samples: usize) -> Vec<Trajectory> {
 pub fn qr_flops(rows: usize, cols: usize) -> f64 {
     let (r, c) = (rows as f64, cols as f64);
     2.0 * c * c * (r - c / 3.0)
+}
+
+/// The two factors of the solver's P update at size d × k (column-major, fixed entries): the
+/// reference kernels below multiply them as the solver does, left · rightᵀ.
+pub fn product_factors(d: usize, k: usize) -> (Mat<f64>, Mat<f64>) {
+    (
+        Mat::from_fn(d, k, |j, i| ((i * 7 + j * 3) % 11) as f64 - 5.0),
+        Mat::from_fn(d, k, |j, i| ((i * 5 + j * 2) % 13) as f64 - 6.0),
+    )
+}
+
+/// dst += upper(left · rightᵀ): the call the solver makes for P^i_t.
+pub fn upper_product(dst: &mut Mat<f64>, left: &Mat<f64>, right: &Mat<f64>, par: Par) {
+    triangular::matmul(
+        dst.as_mut(),
+        BlockStructure::TriangularUpper,
+        Accum::Add,
+        left.as_ref(),
+        BlockStructure::Rectangular,
+        right.transpose(),
+        BlockStructure::Rectangular,
+        1.0,
+        par,
+    )
+}
+
+/// dst += left · rightᵀ, the full rectangular product of the same operands.
+pub fn full_product(dst: &mut Mat<f64>, left: &Mat<f64>, right: &Mat<f64>, par: Par) {
+    matmul(
+        dst.as_mut(),
+        Accum::Add,
+        left.as_ref(),
+        right.transpose(),
+        1.0,
+        par,
+    )
 }
 
 /// Flops of one triangle of a d × k × d product (multiply-adds counted as 2): k·d(d + 1).

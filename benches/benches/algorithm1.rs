@@ -9,10 +9,11 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use ddgame_backward::{solve_flops, SolverSettings};
-use ddgame_benches::{full_product_flops, paper, shaped, triangle_product_flops, Shape, LARGE};
-use faer::linalg::matmul::matmul;
-use faer::linalg::matmul::triangular::{self, BlockStructure};
-use faer::{Accum, Mat, Par};
+use ddgame_benches::{
+    full_product, full_product_flops, paper, product_factors, shaped, triangle_product_flops,
+    upper_product, Shape, LARGE,
+};
+use faer::{Mat, Par};
 
 /// Horizon of the (N, m_i, p, T_ini) grid.
 pub const GRID_T: usize = 25;
@@ -102,39 +103,16 @@ fn large_game(c: &mut Criterion) {
         .warm_up_time(Duration::from_millis(200))
         .measurement_time(Duration::from_secs(1));
     for d in [1636, 818] {
-        // The solver's layout: both factors d × k, column-major; the product left · rightᵀ.
-        let left = Mat::<f64>::from_fn(d, k, |j, i| ((i * 7 + j * 3) % 11) as f64 - 5.0);
-        let right = Mat::<f64>::from_fn(d, k, |j, i| ((i * 5 + j * 2) % 13) as f64 - 6.0);
+        let (left, right) = product_factors(d, k);
         let mut dst = Mat::<f64>::zeros(d, d);
         for (name, par) in [("seq", Par::Seq), ("rayon2", Par::rayon(2))] {
             g.throughput(Throughput::Elements(triangle_product_flops(d, k) as u64));
             g.bench_function(BenchmarkId::new(format!("upper_{name}"), d), |b| {
-                b.iter(|| {
-                    triangular::matmul(
-                        dst.as_mut(),
-                        BlockStructure::TriangularUpper,
-                        Accum::Add,
-                        left.as_ref(),
-                        BlockStructure::Rectangular,
-                        right.transpose(),
-                        BlockStructure::Rectangular,
-                        1.0,
-                        par,
-                    )
-                })
+                b.iter(|| upper_product(&mut dst, &left, &right, par))
             });
             g.throughput(Throughput::Elements(full_product_flops(d, k) as u64));
             g.bench_function(BenchmarkId::new(format!("full_{name}"), d), |b| {
-                b.iter(|| {
-                    matmul(
-                        dst.as_mut(),
-                        Accum::Add,
-                        left.as_ref(),
-                        right.transpose(),
-                        1.0,
-                        par,
-                    )
-                })
+                b.iter(|| full_product(&mut dst, &left, &right, par))
             });
         }
     }

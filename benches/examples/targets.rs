@@ -9,12 +9,11 @@ use std::time::Instant;
 
 use ddgame_backward::{solve_flops, SolverSettings};
 use ddgame_benches::{
-    full_product_flops, paper, paper_data, shaped, thin_qr, triangle_product_flops, LARGE,
+    full_product, full_product_flops, paper, paper_data, product_factors, shaped, thin_qr,
+    triangle_product_flops, upper_product, LARGE,
 };
 use ddgame_hankel::{hankel_transposed, Predictors, RankOptions, RowLayout, Tolerance};
-use faer::linalg::matmul::matmul;
-use faer::linalg::matmul::triangular::{self, BlockStructure};
-use faer::{Accum, Mat, Par};
+use faer::{Mat, Par};
 
 /// Seconds of one call of `f`, averaged over `reps` calls.
 fn time<R>(reps: usize, mut f: impl FnMut() -> R) -> f64 {
@@ -181,9 +180,7 @@ fn main() {
         let t = LARGE.horizon;
         let k = LARGE.outputs + 2 * LARGE.m();
         let d = prep.dims(t).d(t + 1);
-        // The solver's layout: both factors d × k, column-major; the product left · rightᵀ.
-        let left = Mat::<f64>::from_fn(d, k, |j, i| ((i * 7 + j * 3) % 11) as f64 - 5.0);
-        let right = Mat::<f64>::from_fn(d, k, |j, i| ((i * 5 + j * 2) % 13) as f64 - 6.0);
+        let (left, right) = product_factors(d, k);
         let mut dst = Mat::<f64>::zeros(d, d);
         for (label, par) in [("seq", Par::Seq), ("rayon2", Par::rayon(2))] {
             let mut solver = prep.solver(
@@ -202,29 +199,8 @@ fn main() {
                 ts = ts.min(time(1, || {
                     solver.solve(&prep.pred, prep.costs(), t).unwrap()
                 }));
-                tl = tl.min(time(20, || {
-                    triangular::matmul(
-                        dst.as_mut(),
-                        BlockStructure::TriangularUpper,
-                        Accum::Add,
-                        left.as_ref(),
-                        BlockStructure::Rectangular,
-                        right.transpose(),
-                        BlockStructure::Rectangular,
-                        1.0,
-                        par,
-                    )
-                }));
-                tf = tf.min(time(20, || {
-                    matmul(
-                        dst.as_mut(),
-                        Accum::Add,
-                        left.as_ref(),
-                        right.transpose(),
-                        1.0,
-                        par,
-                    )
-                }));
+                tl = tl.min(time(20, || upper_product(&mut dst, &left, &right, par)));
+                tf = tf.min(time(20, || full_product(&mut dst, &left, &right, par)));
             }
             let gs = flops / ts * 1e-9;
             let gl = triangle_product_flops(d, k) / tl * 1e-9;
