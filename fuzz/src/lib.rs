@@ -5,6 +5,7 @@ use std::path::{Component, Path, PathBuf};
 use std::sync::OnceLock;
 
 use ddgame_game::problem::{DataSpec, MatrixSpec, ProblemFile};
+use ddgame_testkit::npy::{npy_bytes, npy_f64};
 
 /// A folder of this process under the system's temp dir (`ddgame-fuzz/<tag>/<pid>`), created on
 /// first use. Every target writes its files here. Folders of processes that are gone are removed
@@ -51,35 +52,6 @@ pub fn names_only_local_files(file: &ProblemFile) -> bool {
     })
 }
 
-/// A `.npy` file: the v1.0 preamble, the header padded to a multiple of 64, then the data.
-pub fn npy_bytes(header: &str, data: &[u8]) -> Vec<u8> {
-    let mut h = header.to_string();
-    while !(10 + h.len() + 1).is_multiple_of(64) {
-        h.push(' ');
-    }
-    h.push('\n');
-    let mut out = b"\x93NUMPY\x01\x00".to_vec();
-    out.extend((h.len() as u16).to_le_bytes());
-    out.extend(h.as_bytes());
-    out.extend(data);
-    out
-}
-
-/// A 2-D C-order `<f8` `.npy` file of `rows`.
-pub fn npy_f64(rows: &[Vec<f64>]) -> Vec<u8> {
-    let cols = rows.first().map_or(0, Vec::len);
-    let header = format!(
-        "{{'descr': '<f8', 'fortran_order': False, 'shape': ({}, {cols}), }}",
-        rows.len()
-    );
-    let data: Vec<u8> = rows
-        .iter()
-        .flatten()
-        .flat_map(|v| v.to_le_bytes())
-        .collect();
-    npy_bytes(&header, &data)
-}
-
 /// Small data files the problem-file target can name: `a.csv`, `b.tsv`, `c.txt`, `d.npy`
 /// (two columns "u", "y" of 12 rows) and `e.npy` (one 1-D column).
 pub fn write_fixtures(dir: &Path) {
@@ -99,7 +71,7 @@ pub fn write_fixtures(dir: &Path) {
     std::fs::write(dir.join("a.csv"), text(",")).expect("write a.csv");
     std::fs::write(dir.join("b.tsv"), text("\t")).expect("write b.tsv");
     std::fs::write(dir.join("c.txt"), format!("# comment\n{}", text(" "))).expect("write c.txt");
-    std::fs::write(dir.join("d.npy"), npy_f64(&rows)).expect("write d.npy");
+    std::fs::write(dir.join("d.npy"), npy_f64(&rows, false)).expect("write d.npy");
     let col: Vec<u8> = rows.iter().flat_map(|r| r[1].to_le_bytes()).collect();
     std::fs::write(
         dir.join("e.npy"),

@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ddgame_game::problem::ProblemFile;
 use ddgame_game::{read_csv, read_npy, DataFile, Game, GameError};
+use ddgame_testkit::npy::{npy_bytes, npy_f64};
 use faer::MatRef;
 use proptest::prelude::*;
 
@@ -110,42 +111,6 @@ fn text(header: Option<&str>, rows: &[Vec<f64>], sep: &str, newline: &str) -> St
         s.push_str(newline);
     }
     s
-}
-
-/// A version 1.0 `.npy` file with the given header dict and raw data, padded as numpy pads it.
-fn npy_bytes(dict: &str, data: &[u8]) -> Vec<u8> {
-    let mut header = dict.to_string();
-    let pad = (64 - (10 + header.len() + 1) % 64) % 64;
-    header.push_str(&" ".repeat(pad));
-    header.push('\n');
-    let mut out = b"\x93NUMPY\x01\x00".to_vec();
-    out.extend((header.len() as u16).to_le_bytes());
-    out.extend(header.as_bytes());
-    out.extend(data);
-    out
-}
-
-fn npy_f64(rows: &[Vec<f64>], fortran: bool) -> Vec<u8> {
-    let (r, c) = (rows.len(), rows[0].len());
-    let mut data = Vec::new();
-    if fortran {
-        for j in 0..c {
-            for row in rows {
-                data.extend(row[j].to_le_bytes());
-            }
-        }
-    } else {
-        for row in rows {
-            for v in row {
-                data.extend(v.to_le_bytes());
-            }
-        }
-    }
-    let order = if fortran { "True" } else { "False" };
-    npy_bytes(
-        &format!("{{'descr': '<f8', 'fortran_order': {order}, 'shape': ({r}, {c}), }}"),
-        &data,
-    )
 }
 
 fn f64_bytes(values: &[f64]) -> Vec<u8> {

@@ -7,6 +7,7 @@ use std::time::Duration;
 
 use ddgame_game::problem::ProblemFile;
 use ddgame_game::GameError;
+use ddgame_testkit::npy::npy_bytes;
 
 /// Parses and validates `json` on another thread; fails if that takes more than a few seconds.
 fn load_within_seconds(json: &'static str) -> Result<(), GameError> {
@@ -58,17 +59,12 @@ fn empty_trajectory_is_still_reported_after_the_players() {
     assert!(err.to_string().contains("trajectory is empty"), "{err}");
 }
 
-/// A `.npy` v1.0 file: preamble, header padded to a multiple of 64, no data.
+/// A `.npy` v1.0 file of this shape and no data.
 fn empty_npy(shape: &str) -> Vec<u8> {
-    let mut h = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape}, }}");
-    while !(10 + h.len() + 1).is_multiple_of(64) {
-        h.push(' ');
-    }
-    h.push('\n');
-    let mut out = b"\x93NUMPY\x01\x00".to_vec();
-    out.extend((h.len() as u16).to_le_bytes());
-    out.extend(h.as_bytes());
-    out
+    npy_bytes(
+        &format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape}, }}"),
+        &[],
+    )
 }
 
 /// A `.npy` of shape (2^62, 0) holds no data, so its length bounded nothing: the reader asked

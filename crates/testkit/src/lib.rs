@@ -616,3 +616,40 @@ pub mod checks {
         counts
     }
 }
+
+/// `.npy` files as numpy writes them, for tests and fuzz seeds of the readers.
+pub mod npy {
+    /// A version 1.0 `.npy` file: the magic, the header dict `dict` padded with spaces and a
+    /// newline to a multiple of 64 bytes (as numpy pads it), then `data` as given.
+    pub fn npy_bytes(dict: &str, data: &[u8]) -> Vec<u8> {
+        let mut header = dict.to_string();
+        let pad = (64 - (10 + header.len() + 1) % 64) % 64;
+        header.push_str(&" ".repeat(pad));
+        header.push('\n');
+        let mut out = b"\x93NUMPY\x01\x00".to_vec();
+        out.extend((header.len() as u16).to_le_bytes());
+        out.extend(header.as_bytes());
+        out.extend(data);
+        out
+    }
+
+    /// A 2-D little-endian f64 `.npy` file of `rows` (all of one length), in C or Fortran order.
+    pub fn npy_f64(rows: &[Vec<f64>], fortran: bool) -> Vec<u8> {
+        let (r, c) = (rows.len(), rows.first().map_or(0, Vec::len));
+        let data: Vec<u8> = if fortran {
+            (0..c)
+                .flat_map(|j| rows.iter().flat_map(move |row| row[j].to_le_bytes()))
+                .collect()
+        } else {
+            rows.iter()
+                .flatten()
+                .flat_map(|v| v.to_le_bytes())
+                .collect()
+        };
+        let order = if fortran { "True" } else { "False" };
+        npy_bytes(
+            &format!("{{'descr': '<f8', 'fortran_order': {order}, 'shape': ({r}, {c}), }}"),
+            &data,
+        )
+    }
+}
