@@ -5,9 +5,15 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion, Throughput};
+use criterion::measurement::WallTime;
+use criterion::{
+    criterion_group, criterion_main, BatchSize, BenchmarkGroup, BenchmarkId, Criterion, Throughput,
+};
 use ddgame_benches::{paper_data, qr_flops, thin_qr};
-use ddgame_hankel::{hankel_transposed, Predictors, RankOptions, RankReport, RowLayout, Tolerance};
+use ddgame_game::Trajectory;
+use ddgame_hankel::{
+    columns, hankel_transposed, Predictors, RankOptions, RankReport, RowLayout, Tolerance,
+};
 
 const T_INI: usize = 2;
 /// m + p of the paper's system.
@@ -32,10 +38,35 @@ fn one_qr_vs_svd_per_stage(c: &mut Criterion) {
     g.finish();
 }
 
+/// Predictors::new (throughput: the flops of the thin QR of the columns × 4L matrix) and the
+/// Hankel matrix alone (throughput: its entries) at depth L = `depth`, under the two `ids`.
+fn predictors_and_hankel(
+    g: &mut BenchmarkGroup<'_, WallTime>,
+    [predictors_id, hankel_id]: [BenchmarkId; 2],
+    data: &[Trajectory],
+    depth: usize,
+) {
+    let opts = RankOptions::default();
+    let cols = columns(data, depth);
+    g.throughput(Throughput::Elements(qr_flops(cols, WIDTH * depth) as u64));
+    g.bench_function(predictors_id, |b| {
+        b.iter(|| Predictors::new(black_box(data), T_INI, depth - T_INI, &opts).unwrap())
+    });
+    g.throughput(Throughput::Elements((cols * WIDTH * depth) as u64));
+    g.bench_function(hankel_id, |b| {
+        b.iter(|| {
+            hankel_transposed(
+                black_box(data),
+                depth,
+                RowLayout::PastFuture { t_ini: T_INI },
+            )
+        })
+    });
+}
+
 /// Hankel matrix alone and Predictors::new (Hankel + QR + predictors) for lengths 10³…10⁶ and
 /// depths L = 10, 50, 200. Throughput: the flops of the thin QR of the columns × 4L matrix.
 fn data_layer_scaling(c: &mut Criterion) {
-    let opts = RankOptions::default();
     let grid: &[(usize, &[usize])] = &[
         (1_000, &[10, 50, 200]),
         (10_000, &[10, 50, 200]),
@@ -48,23 +79,16 @@ fn data_layer_scaling(c: &mut Criterion) {
     for &(len, depths) in grid {
         let data = paper_data(len);
         for &depth in depths {
-            let cols = len + 1 - depth;
-            let flops = qr_flops(cols, WIDTH * depth);
             let id = format!("len{len}_L{depth}");
-            g.throughput(Throughput::Elements(flops as u64));
-            g.bench_function(BenchmarkId::new("predictors", &id), |b| {
-                b.iter(|| Predictors::new(black_box(&data), T_INI, depth - T_INI, &opts).unwrap())
-            });
-            g.throughput(Throughput::Elements((cols * WIDTH * depth) as u64));
-            g.bench_function(BenchmarkId::new("hankel", &id), |b| {
-                b.iter(|| {
-                    hankel_transposed(
-                        black_box(&data),
-                        depth,
-                        RowLayout::PastFuture { t_ini: T_INI },
-                    )
-                })
-            });
+            predictors_and_hankel(
+                &mut g,
+                [
+                    BenchmarkId::new("predictors", &id),
+                    BenchmarkId::new("hankel", &id),
+                ],
+                &data,
+                depth,
+            );
         }
     }
     g.finish();
@@ -83,18 +107,13 @@ fn million_samples(c: &mut Criterion) {
     let len = 1_000_000;
     let depth = 50;
     let data = paper_data(len);
-    let opts = RankOptions::default();
-    let cols = len + 1 - depth;
-    let flops = qr_flops(cols, WIDTH * depth);
+    let flops = qr_flops(columns(&data, depth), WIDTH * depth);
     let par = faer::get_global_parallelism();
     let mut g = c.benchmark_group("data_layer_1e6_L50");
     g.sample_size(10)
         .warm_up_time(Duration::from_millis(100))
         .measurement_time(Duration::from_secs(5))
         .throughput(Throughput::Elements(flops as u64));
-    g.bench_function("predictors", |b| {
-        b.iter(|| Predictors::new(black_box(&data), T_INI, depth - T_INI, &opts).unwrap())
-    });
     g.bench_function("thin_qr", |b| {
         b.iter_batched(
             || hankel_transposed(&data, depth, RowLayout::PastFuture { t_ini: T_INI }),
@@ -102,16 +121,8 @@ fn million_samples(c: &mut Criterion) {
             BatchSize::PerIteration,
         )
     });
-    g.throughput(Throughput::Elements((cols * WIDTH * depth) as u64));
-    g.bench_function("hankel", |b| {
-        b.iter(|| {
-            hankel_transposed(
-                black_box(&data),
-                depth,
-                RowLayout::PastFuture { t_ini: T_INI },
-            )
-        })
-    });
+    let ids = ["predictors", "hankel"].map(BenchmarkId::from_parameter);
+    predictors_and_hankel(&mut g, ids, &data, depth);
     g.finish();
 }
 
