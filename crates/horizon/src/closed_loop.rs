@@ -21,6 +21,9 @@ pub struct ClosedLoop {
     pub steps: usize,
 }
 
+/// Steps simulated before their costs are added up (a buffer of CHUNK·(m + p) entries).
+const CHUNK: usize = 256;
+
 /// A recorded closed loop: inputs (steps × m) and outputs (steps × p).
 pub type InputsOutputs = (Mat<f64>, Mat<f64>);
 
@@ -76,56 +79,76 @@ pub fn closed_loop(
     let mut acc = vec![0.0; n];
     let mut disc = vec![1.0; n];
     let mut traj = record.then(|| (Mat::<f64>::zeros(steps, m), Mat::<f64>::zeros(steps, p)));
-    let mut u = vec![0.0; m];
-    let mut y = vec![0.0; p];
+    // Two passes per chunk of steps: first the recursion itself (u and y of each step wait only
+    // for the window), then the costs of the chunk's steps, which nothing waits for. The chunk
+    // keeps the buffer small for any M.
+    let width = m + p;
+    let mut chunk = vec![0.0; CHUNK * width];
     let mut done = 0;
-    for step in 0..steps {
-        for r in 0..m {
-            u[r] = lv[r] + dot(&kr[r * d0..(r + 1) * d0], &z);
-        }
-        for r in 0..p {
-            y[r] = by[r] + dot(&ayr[r * d0..(r + 1) * d0], &z);
-        }
-        // A closed loop that has left the floating-point range has no more steps to show.
-        if !(u.iter().all(|x| x.is_finite()) && y.iter().all(|x| x.is_finite())) {
-            acc.iter_mut().for_each(|c| *c = f64::INFINITY);
-            break;
-        }
-        for i in 0..n {
-            for (ea, (ya, la)) in e.iter_mut().zip(y.iter().zip(&refs[i])) {
-                *ea = ya - la;
+    let (mut left_range, mut costs_overflowed) = (false, false);
+    while done < steps && !left_range && !costs_overflowed {
+        let len = CHUNK.min(steps - done);
+        let mut simulated = 0;
+        for uy in chunk.chunks_exact_mut(width).take(len) {
+            let (u, y) = uy.split_at_mut(m);
+            for (r, u) in u.iter_mut().enumerate() {
+                *u = lv[r] + dot(&kr[r * d0..(r + 1) * d0], &z);
             }
-            let q = &qs[i];
-            let mut stage = 0.0;
-            for a in 0..p {
-                for b in 0..p {
-                    stage += e[a] * q[a * p + b] * e[b];
+            for (r, y) in y.iter_mut().enumerate() {
+                *y = by[r] + dot(&ayr[r * d0..(r + 1) * d0], &z);
+            }
+            // A closed loop that has left the floating-point range has no more steps to show.
+            if !uy.iter().all(|x| x.is_finite()) {
+                left_range = true;
+                break;
+            }
+            let (u, y) = uy.split_at(m);
+            w.shift_slice(&mut z, u, y);
+            simulated += 1;
+        }
+        for (k, uy) in chunk.chunks_exact(width).take(simulated).enumerate() {
+            let (u, y) = uy.split_at(m);
+            for i in 0..n {
+                for (ea, (ya, la)) in e.iter_mut().zip(y.iter().zip(&refs[i])) {
+                    *ea = ya - la;
                 }
-            }
-            for (j, rij) in rs[i].iter().enumerate() {
-                let (o, mj) = (offsets[j], inputs[j]);
-                for a in 0..mj {
-                    for b in 0..mj {
-                        stage += u[o + a] * rij[a * mj + b] * u[o + b];
+                let q = &qs[i];
+                let mut stage = 0.0;
+                for a in 0..p {
+                    for b in 0..p {
+                        stage += e[a] * q[a * p + b] * e[b];
                     }
                 }
+                for (j, rij) in rs[i].iter().enumerate() {
+                    let (o, mj) = (offsets[j], inputs[j]);
+                    for a in 0..mj {
+                        for b in 0..mj {
+                            stage += u[o + a] * rij[a * mj + b] * u[o + b];
+                        }
+                    }
+                }
+                acc[i] += 0.5 * disc[i] * stage;
+                disc[i] *= discounts[i];
             }
-            acc[i] += 0.5 * disc[i] * stage;
-            disc[i] *= discounts[i];
-        }
-        if let Some((tu, ty)) = traj.as_mut() {
-            for (r, &x) in u.iter().enumerate() {
-                tu[(step, r)] = x;
+            if let Some((tu, ty)) = traj.as_mut() {
+                for (r, &x) in u.iter().enumerate() {
+                    tu[(done + k, r)] = x;
+                }
+                for (r, &x) in y.iter().enumerate() {
+                    ty[(done + k, r)] = x;
+                }
             }
-            for (r, &x) in y.iter().enumerate() {
-                ty[(step, r)] = x;
+            if !record && !acc.iter().all(|c| c.is_finite()) {
+                // The costs overflowed: further steps cannot change them.
+                costs_overflowed = true;
+                simulated = k + 1;
+                break;
             }
         }
-        w.shift_slice(&mut z, &u, &y);
-        done = step + 1;
-        if !acc.iter().all(|c| c.is_finite()) && !record {
-            break;
-        }
+        done += simulated;
+    }
+    if left_range && !costs_overflowed {
+        acc.iter_mut().for_each(|c| *c = f64::INFINITY);
     }
     let traj = traj.map(|(tu, ty)| (tu.get(..done, ..).to_owned(), ty.get(..done, ..).to_owned()));
     let rho = spectral_radius(w, k);
