@@ -334,9 +334,15 @@ fn triangle(
     r0_rows: usize,
 ) -> Result<(Mat<f64>, Vec<f64>), HankelError> {
     let mut xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
-    let past_sv = ddgame_pinv::singular_values(xt.get(.., ..r0_rows))?;
+    // The past block's singular values and the QR of the whole matrix run side by side; the QR
+    // overwrites the matrix, so the SVD gets its own copy of the block (c × T_ini(m + p)).
+    let past = xt.get(.., ..r0_rows).to_owned();
     let k = c.min(n_rows);
-    let r = qr_upper(xt.as_mut(), qr_parallelism(c, n_rows));
+    let (past_sv, r) = rayon::join(
+        || ddgame_pinv::singular_values(past.as_ref()),
+        || qr_upper(xt.as_mut(), qr_parallelism(c, n_rows)),
+    );
+    let past_sv = past_sv?;
     debug_assert_eq!(r.nrows(), k);
     drop(xt);
     Ok((r.transpose().to_owned(), past_sv))
@@ -395,22 +401,40 @@ fn lq_lower(mut bt: Mat<f64>) -> Mat<f64> {
 /// T_ini ≥ lag, and rank H_L = mL + n as the factorization counts it. A horizon the data do not
 /// support is refused before the depth-L matrix is built when the column count already rules
 /// it out, and the error states T_limit.
+///
+/// The order/lag probe and the factorization do not depend on each other, so they run side by
+/// side on the current rayon pool; the checks then run in the order above, so the error
+/// reported is the same as if they had run one after the other.
 pub fn predictors_for_horizon(
     data: &[Trajectory],
     t_ini: usize,
     t_max: usize,
     opts: &RankOptions,
 ) -> Result<(Predictors, crate::rank::OrderLag), HankelError> {
-    let ol = crate::rank::OrderLag::analyze(data, opts)?;
-    if t_ini < ol.lag {
-        return Err(HankelError::TIniBelowLag { t_ini, lag: ol.lag });
-    }
     if t_max == 0 {
+        let ol = crate::rank::OrderLag::analyze(data, opts)?;
+        if t_ini < ol.lag {
+            return Err(HankelError::TIniBelowLag { t_ini, lag: ol.lag });
+        }
         return Err(HankelError::Argument(
             "the horizon must be at least 1".into(),
         ));
     }
-    let m = data[0].u.ncols();
+    let m = data.first().map_or(0, |w| w.u.ncols());
+    let depth = t_ini.saturating_add(t_max);
+    let cols = columns(data, depth.min(usize::MAX - 1)) as u128;
+    // Fewer than mL columns rule the horizon out whatever the order: do not build the matrix.
+    let factor_now = !data.is_empty() && cols >= (m as u128) * depth as u128;
+    // The factorization is the longer task: it starts at once on this worker, and the probe
+    // waits for another one to take it.
+    let (pred, ol) = rayon::join(
+        || factor_now.then(|| Predictors::new(data, t_ini, t_max, opts)),
+        || crate::rank::OrderLag::analyze(data, opts),
+    );
+    let ol = ol?;
+    if t_ini < ol.lag {
+        return Err(HankelError::TIniBelowLag { t_ini, lag: ol.lag });
+    }
     let beyond = |opts: &RankOptions| -> HankelError {
         match crate::rank::RankReport::analyze(data, t_ini, opts) {
             Ok(r) => HankelError::HorizonBeyondLimit {
@@ -420,11 +444,10 @@ pub fn predictors_for_horizon(
             Err(e) => e,
         }
     };
-    let depth = t_ini.saturating_add(t_max);
     let needed = (m as u128) * depth as u128 + ol.order as u128;
-    if (columns(data, depth.min(usize::MAX - 1)) as u128) < needed {
+    let Some(pred) = pred.filter(|_| cols >= needed) else {
         return Err(beyond(opts));
-    }
+    };
     // When the factorization disagrees with Assumption 1, say whether the horizon is simply
     // beyond what the data support, or what else is wrong.
     let explain = |e: HankelError| -> HankelError {
@@ -437,7 +460,7 @@ pub fn predictors_for_horizon(
             Err(report_error) => report_error,
         }
     };
-    let pred = match Predictors::new(data, t_ini, t_max, opts) {
+    let pred = match pred {
         Ok(pr) => pr,
         Err(e @ (HankelError::NotEnoughData { .. } | HankelError::DependentInputs { .. })) => {
             return Err(explain(e))

@@ -104,8 +104,13 @@ pub fn compute(
         )));
     }
     let opts = data.rank_options()?;
-    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, t_max, &opts)
-        .map_err(|e| super::horizon_arg(&format!("--t-max {t_max}"), e))?;
+    // The known game's cost needs none of the data: it runs beside the data layer, and its
+    // errors are still reported after the sweep's.
+    let (pred, known_cost) = rayon::join(
+        || predictors_for_horizon(&game.data, game.t_ini, t_max, &opts),
+        || known_cost(game),
+    );
+    let (pred, _) = pred.map_err(|e| super::horizon_arg(&format!("--t-max {t_max}"), e))?;
     if a.method == MethodArg::Backward {
         let dims = ddgame_backward::Dims {
             inputs: game.players.iter().map(|p| p.inputs).collect(),
@@ -148,7 +153,7 @@ pub fn compute(
     if let Some(pb) = bar {
         pb.finish_and_clear();
     }
-    let known_cost = known_cost(game)?;
+    let known_cost = known_cost?;
     Ok(SweepDoc {
         horizons: s.horizons,
         selected_horizon: s.selected_horizon,
