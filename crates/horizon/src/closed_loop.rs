@@ -52,11 +52,23 @@ pub fn closed_loop(
             .collect()
     };
     // y_k = G_z z + G_u (K z + L) = (G_z + G_u K) z + G_u L: with the closed-loop output map
-    // the outputs of a step no longer wait for its inputs.
-    let (kr, ayr) = (rows(k), rows((&w.g_z + &w.g_u * k).as_ref()));
-    let by: Vec<f64> = (0..p)
-        .map(|r| (0..m).map(|c| w.g_u[(r, c)] * l[c]).sum())
-        .collect();
+    // the outputs of a step no longer wait for its inputs, and [u_k; y_k] = C z_k + c with
+    // C = [K; G_z + G_u K], c = [L; G_u L].
+    let a_y = &w.g_z + &w.g_u * k;
+    let map = StepMap {
+        columns: (0..d0)
+            .flat_map(|j| {
+                let a_y = &a_y;
+                (0..m)
+                    .map(move |r| k[(r, j)])
+                    .chain((0..p).map(move |r| a_y[(r, j)]))
+            })
+            .collect(),
+        offset: (0..m)
+            .map(|r| l[r])
+            .chain((0..p).map(|r| (0..m).map(|c| w.g_u[(r, c)] * l[c]).sum()))
+            .collect(),
+    };
     let qs: Vec<Vec<f64>> = costs.players.iter().map(|pl| rows(pl.q.as_ref())).collect();
     let rs: Vec<Vec<Vec<f64>>> = costs
         .players
@@ -71,71 +83,82 @@ pub fn closed_loop(
             (0..p).map(|a| lref[a]).collect()
         })
         .collect();
-    let lv: Vec<f64> = (0..m).map(|r| l[r]).collect();
     let inputs: Vec<usize> = costs.players.iter().map(|pl| pl.inputs).collect();
     let discounts: Vec<f64> = costs.players.iter().map(|pl| pl.discount).collect();
-    let mut e = vec![0.0; p];
     let mut z: Vec<f64> = (0..d0).map(|c| z0[c]).collect();
     let mut acc = vec![0.0; n];
     let mut disc = vec![1.0; n];
     let mut traj = record.then(|| (Mat::<f64>::zeros(steps, m), Mat::<f64>::zeros(steps, p)));
     // Two passes per chunk of steps: first the recursion itself (u and y of each step wait only
-    // for the window), then the costs of the chunk's steps, which nothing waits for. The chunk
-    // keeps the buffer small for any M.
-    let width = m + p;
-    let mut chunk = vec![0.0; CHUNK * width];
+    // for the window), then the stage costs of all the chunk's steps at once, term by term
+    // across steps (each step's sum in the same order as before, but vectorized over steps),
+    // and last the discounted running sums. The chunk keeps the buffers small for any M.
+    // `vars[v]` holds variable v of [u; y] for each step of the chunk, `e[a]` output a − l^i_a.
+    let mut vars = vec![[0.0; CHUNK]; m + p];
+    let mut e = vec![[0.0; CHUNK]; p];
+    let mut stage = vec![[0.0; CHUNK]; n];
+    let mut uy = vec![0.0; m + p];
     let mut done = 0;
     let (mut left_range, mut costs_overflowed) = (false, false);
     while done < steps && !left_range && !costs_overflowed {
         let len = CHUNK.min(steps - done);
         let mut simulated = 0;
-        for uy in chunk.chunks_exact_mut(width).take(len) {
-            let (u, y) = uy.split_at_mut(m);
-            for (r, u) in u.iter_mut().enumerate() {
-                *u = lv[r] + dot(&kr[r * d0..(r + 1) * d0], &z);
-            }
-            for (r, y) in y.iter_mut().enumerate() {
-                *y = by[r] + dot(&ayr[r * d0..(r + 1) * d0], &z);
-            }
+        for k in 0..len {
+            map.apply(&z, &mut uy);
             // A closed loop that has left the floating-point range has no more steps to show.
             if !uy.iter().all(|x| x.is_finite()) {
                 left_range = true;
                 break;
             }
+            for (v, &x) in vars.iter_mut().zip(&uy) {
+                v[k] = x;
+            }
             let (u, y) = uy.split_at(m);
             w.shift_slice(&mut z, u, y);
             simulated += 1;
         }
-        for (k, uy) in chunk.chunks_exact(width).take(simulated).enumerate() {
-            let (u, y) = uy.split_at(m);
-            for i in 0..n {
-                for (ea, (ya, la)) in e.iter_mut().zip(y.iter().zip(&refs[i])) {
-                    *ea = ya - la;
+        let (us, ys) = vars.split_at(m);
+        for (i, st) in stage.iter_mut().enumerate() {
+            let st = &mut st[..simulated];
+            st.fill(0.0);
+            for (ea, (ya, la)) in e.iter_mut().zip(ys.iter().zip(&refs[i])) {
+                for (ek, yk) in ea.iter_mut().zip(&ya[..simulated]) {
+                    *ek = yk - la;
                 }
-                let q = &qs[i];
-                let mut stage = 0.0;
-                for a in 0..p {
-                    for b in 0..p {
-                        stage += e[a] * q[a * p + b] * e[b];
+            }
+            let q = &qs[i];
+            for a in 0..p {
+                for b in 0..p {
+                    let (ea, eb, qab) = (&e[a][..simulated], &e[b][..simulated], q[a * p + b]);
+                    for ((s, x), y) in st.iter_mut().zip(ea).zip(eb) {
+                        *s += x * qab * y;
                     }
                 }
-                for (j, rij) in rs[i].iter().enumerate() {
-                    let (o, mj) = (offsets[j], inputs[j]);
-                    for a in 0..mj {
-                        for b in 0..mj {
-                            stage += u[o + a] * rij[a * mj + b] * u[o + b];
+            }
+            for (j, rij) in rs[i].iter().enumerate() {
+                let (o, mj) = (offsets[j], inputs[j]);
+                for a in 0..mj {
+                    for b in 0..mj {
+                        let (ua, ub) = (&us[o + a][..simulated], &us[o + b][..simulated]);
+                        let rab = rij[a * mj + b];
+                        for ((s, x), y) in st.iter_mut().zip(ua).zip(ub) {
+                            *s += x * rab * y;
                         }
                     }
                 }
-                acc[i] += 0.5 * disc[i] * stage;
+            }
+        }
+        for k in 0..simulated {
+            for i in 0..n {
+                acc[i] += 0.5 * disc[i] * stage[i][k];
                 disc[i] *= discounts[i];
             }
             if let Some((tu, ty)) = traj.as_mut() {
-                for (r, &x) in u.iter().enumerate() {
-                    tu[(done + k, r)] = x;
+                for r in 0..m {
+                    tu[(done + k, r)] = us[r][k];
                 }
-                for (r, &x) in y.iter().enumerate() {
-                    ty[(done + k, r)] = x;
+                for r in 0..p {
+                    ty[(done + k, r)] = ys[r][k];
                 }
             }
             if !record && !acc.iter().all(|c| c.is_finite()) {
@@ -162,10 +185,52 @@ pub fn closed_loop(
     (result, traj)
 }
 
-/// Σ a_k b_k in order (as `Iterator::sum` adds them).
-#[inline]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+/// [u_k; y_k] = C z_k + c, with C (m + p) × d_0 kept column by column.
+struct StepMap {
+    columns: Vec<f64>,
+    offset: Vec<f64>,
+}
+
+impl StepMap {
+    /// out = C z + c, each entry c_r + Σ_j C_rj z_j with the sum in order of j (as a dot
+    /// product of row r would add it), all rows at once. For the small widths of real games
+    /// the width is a constant in the loop, so that the rows live in registers.
+    #[inline]
+    fn apply(&self, z: &[f64], out: &mut [f64]) {
+        match out.len() {
+            2 => self.apply_width::<2>(z, out),
+            3 => self.apply_width::<3>(z, out),
+            4 => self.apply_width::<4>(z, out),
+            5 => self.apply_width::<5>(z, out),
+            6 => self.apply_width::<6>(z, out),
+            7 => self.apply_width::<7>(z, out),
+            8 => self.apply_width::<8>(z, out),
+            width => {
+                out.fill(0.0);
+                for (zj, cj) in z.iter().zip(self.columns.chunks_exact(width)) {
+                    for (o, c) in out.iter_mut().zip(cj) {
+                        *o += c * zj;
+                    }
+                }
+                for (o, c) in out.iter_mut().zip(&self.offset) {
+                    *o += c;
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn apply_width<const W: usize>(&self, z: &[f64], out: &mut [f64]) {
+        let mut acc = [0.0; W];
+        for (zj, cj) in z.iter().zip(self.columns.chunks_exact(W)) {
+            for (a, c) in acc.iter_mut().zip(cj) {
+                *a += c * zj;
+            }
+        }
+        for ((o, a), c) in out.iter_mut().zip(&acc).zip(&self.offset) {
+            *o = c + a;
+        }
+    }
 }
 
 /// ρ(Uᵀ (F + E K) U): the closed loop restricted to B_{T_ini}, which it leaves invariant.
@@ -178,5 +243,37 @@ fn spectral_radius(w: &WindowDynamics, k: MatRef<'_, f64>) -> f64 {
     match restricted.eigenvalues() {
         Ok(ev) => ev.iter().map(|z| z.norm()).fold(0.0, f64::max),
         Err(_) => f64::NAN,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::StepMap;
+
+    /// Every width, the constant ones and the general one, adds each row in the order of a
+    /// dot product of that row: the results agree to the bit.
+    #[test]
+    fn step_map_adds_like_a_dot_product_per_row() {
+        let d0 = 11;
+        for width in 1..=12 {
+            let entry = |r: usize, j: usize| ((r * 31 + j * 17) % 23) as f64 / 7.0 - 1.3;
+            let map = StepMap {
+                columns: (0..d0)
+                    .flat_map(|j| (0..width).map(move |r| entry(r, j)))
+                    .collect(),
+                offset: (0..width).map(|r| 0.1 * r as f64 - 0.35).collect(),
+            };
+            let z: Vec<f64> = (0..d0).map(|j| (j as f64 * 0.77).sin() * 1e3).collect();
+            let mut out = vec![f64::NAN; width];
+            map.apply(&z, &mut out);
+            for (r, o) in out.iter().enumerate() {
+                let dot: f64 = (0..d0).map(|j| entry(r, j) * z[j]).sum();
+                assert_eq!(
+                    o.to_bits(),
+                    (map.offset[r] + dot).to_bits(),
+                    "width {width}, row {r}"
+                );
+            }
+        }
     }
 }
