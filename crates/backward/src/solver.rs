@@ -6,6 +6,7 @@ use ddgame_pinv::StageInverse;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::reborrow::*;
 use faer::{Accum, Col, ColRef, Mat, MatMut, MatRef, Par};
+use multiversion::multiversion;
 use serde::{Deserialize, Serialize};
 
 use crate::equilibrium::{stage, Equilibrium, PlayerValue};
@@ -246,7 +247,7 @@ impl Solver {
             worst_stage: horizon,
         };
         for t in (1..=horizon).rev() {
-            let kappa = self.stage(pred, costs, t, t == horizon)?;
+            let kappa = run_stage(self, pred, costs, t, t == horizon)?;
             if kappa > info.max_condition {
                 info.max_condition = kappa;
                 info.worst_stage = t;
@@ -316,244 +317,6 @@ impl Solver {
             }
         }
         Ok(())
-    }
-
-    /// One stage of the recursion; returns κ₁(H̃_t). `last` marks t = T (P, S, w at T+1 are 0).
-    fn stage(
-        &mut self,
-        pred: &Predictors,
-        costs: Costs<'_>,
-        t: usize,
-        last: bool,
-    ) -> Result<f64, BackwardError> {
-        let par = self.settings.par;
-        let m = self.dims.m();
-        let p = self.dims.outputs;
-        let d = self.dims.d(t);
-        let dt = d + m;
-        // G_tᵀ (d_t × p), column-major: its first d rows are G_{t,I}ᵀ, the last m are G_{t,u}ᵀ.
-        let gt = pred.g(t).transpose();
-        let (g_it, g_ut) = (gt.get(..d, ..), gt.get(d.., ..));
-
-        // 1. V = [G_{u^i}ᵀ Q^i]_i, (VG)ᵀ, H̃_t and the right-hand sides [g̃ | g̃'].
-        for (i, pl) in costs.players.iter().enumerate() {
-            let o = self.offsets[i];
-            for r in o..o + pl.inputs {
-                for k in 0..p {
-                    self.v[(r, k)] = (0..p).map(|a| g_ut[(r, a)] * pl.q[(a, k)]).sum();
-                }
-            }
-        }
-        combine_columns(self.vgt.get_mut(..dt, ..), gt, self.v.transpose(), false);
-        let vgt = self.vgt.get(..dt, ..);
-        for (i, pl) in costs.players.iter().enumerate() {
-            let (o, mi, delta) = (self.offsets[i], pl.inputs, pl.discount);
-            let pi = self.p[i].as_ref();
-            // δ_i P^i_{t+1} = δ_i scale_i · (stored triangle).
-            let dp = delta * self.scale[i];
-            let l_t = pl.reference.at(t).expect("reference length checked");
-            for r in o..o + mi {
-                // g̃ column: −(G_tᵀQ^iG_t)_{..d, u^i} − δ (P^i_{t+1})_{..d, u^i}.
-                let rhs = col_slice_mut(self.rhs_k.as_mut(), r, d);
-                let vg = col_slice(vgt, r, d);
-                if last {
-                    rhs.iter_mut().zip(vg).for_each(|(y, v)| *y = -v);
-                } else {
-                    let p12 = col_slice(pi, d + r, d);
-                    for ((y, v), q) in rhs.iter_mut().zip(vg).zip(p12) {
-                        *y = -v - dp * q;
-                    }
-                }
-                for c in 0..m {
-                    let p22 = if last { 0.0 } else { sym(pi, d + r, d + c) };
-                    self.h[(r, c)] = vgt[(d + c, r)] + dp * p22;
-                }
-                let s2 = if last { 0.0 } else { self.s[i][d + r] };
-                let vl: f64 = (0..p).map(|k| self.v[(r, k)] * l_t[k]).sum();
-                self.rhs_l[r] = vl - delta * s2;
-            }
-            let rii = &pl.r[i];
-            for r in 0..mi {
-                for c in 0..mi {
-                    self.h[(o + r, o + c)] += rii[(r, c)];
-                }
-            }
-        }
-
-        // Each player's stage problem must be strictly convex in their own input, or the
-        // stationary point is no best response: the (i, i) block of H̃_t must be positive definite.
-        for (i, pl) in costs.players.iter().enumerate() {
-            let (o, mi) = (self.offsets[i], pl.inputs);
-            if !self
-                .inv
-                .block_is_positive_definite(self.h.as_ref(), o..o + mi)
-            {
-                return Err(BackwardError::NotConvex {
-                    stage: t,
-                    player: i,
-                });
-            }
-        }
-
-        // 2. Factor H̃_t once, judge it, and solve for K_t and L_t together:
-        // K_tᵀ = g̃ᵀ H̃_t^{-ᵀ} straight into the left factor, L_t = H̃_t^{-1} g̃'.
-        let kappa = self.inv.invert(self.h.as_ref());
-        if !(kappa.is_finite() && kappa <= self.settings.max_condition) {
-            return Err(BackwardError::Singular {
-                stage: t,
-                condition: kappa,
-                limit: self.settings.max_condition,
-            });
-        }
-        let (mut ghat_t, rest) = self.left.get_mut(..d, ..).split_at_col_mut(p);
-        let (mut k_left, _) = rest.split_at_col_mut(m);
-        let inv = self.inv.inverse();
-        combine_columns(
-            k_left.rb_mut(),
-            self.rhs_k.get(..d, ..),
-            inv.transpose(),
-            false,
-        );
-        for r in 0..m {
-            self.l[(r, t - 1)] = (0..m).map(|c| inv[(r, c)] * self.rhs_l[c]).sum();
-        }
-        self.kt[t - 1].copy_from(k_left.rb());
-        self.right
-            .get_mut(..d, p + m..p + 2 * m)
-            .copy_from(k_left.rb());
-        let l_t = self.l.col(t - 1);
-
-        // 3. Ĝᵀ = G_Iᵀ + K_tᵀ G_uᵀ into the first p columns of the left factor; G_u L_t.
-        ghat_t.copy_from(g_it);
-        combine_columns(ghat_t, k_left.rb(), g_ut, true);
-        for k in 0..p {
-            self.gul[k] = (0..m).map(|r| g_ut[(r, k)] * l_t[r]).sum();
-        }
-
-        // 4. Value updates per player.
-        for (i, pl) in costs.players.iter().enumerate() {
-            let delta = pl.discount;
-            let dp = delta * self.scale[i];
-            let l_ref = pl.reference.at(t).expect("reference length checked");
-            // M^i = R^i + δ P^i_22 (full, symmetric).
-            for r in 0..m {
-                for c in 0..m {
-                    let p22 = if last {
-                        0.0
-                    } else {
-                        sym(self.p[i].as_ref(), d + r, d + c)
-                    };
-                    self.m_i[(r, c)] = dp * p22;
-                }
-            }
-            for (j, rij) in pl.r.iter().enumerate() {
-                let oj = self.offsets[j];
-                for r in 0..rij.nrows() {
-                    for c in 0..rij.ncols() {
-                        self.m_i[(oj + r, oj + c)] += rij[(r, c)];
-                    }
-                }
-            }
-            // e = G_u L − l, Qe, a = M L + δ S_2.
-            for k in 0..p {
-                self.e[k] = self.gul[k] - l_ref[k];
-            }
-            for a in 0..p {
-                self.qe[a] = (0..p).map(|b| pl.q[(a, b)] * self.e[b]).sum();
-            }
-            for r in 0..m {
-                self.a[r] = (0..m).map(|c| self.m_i[(r, c)] * l_t[c]).sum();
-            }
-            let half_lml = 0.5 * dot(l_t, self.a.as_ref());
-            let mut s2_l = 0.0;
-            if !last {
-                for r in 0..m {
-                    self.a[r] += delta * self.s[i][d + r];
-                    s2_l += l_t[r] * self.s[i][d + r];
-                }
-            }
-            // w^i_t (eq. 1-5).
-            let w_next = if last { 0.0 } else { self.w[i] };
-            self.w[i] =
-                0.5 * dot(self.e.as_ref(), self.qe.as_ref()) + half_lml + delta * (s2_l + w_next);
-
-            // S^i_t (eq. 1-4), in place over S^i_1: δ(S_1 + P_12 L) + Ĝᵀ Qe + Kᵀ a, as axpys
-            // over whole columns.
-            {
-                let (left, pi) = (self.left.as_ref(), self.p[i].as_ref());
-                let s = col_slice_mut(self.s[i].as_mut().as_mat_mut(), 0, d);
-                if last {
-                    s.fill(0.0);
-                } else {
-                    s.iter_mut().for_each(|x| *x *= delta);
-                    for r in 0..m {
-                        axpy(s, dp * l_t[r], col_slice(pi, d + r, d));
-                    }
-                }
-                for k in 0..p {
-                    axpy(s, self.qe[k], col_slice(left, k, d));
-                }
-                for r in 0..m {
-                    axpy(s, self.a[r], col_slice(left, p + r, d));
-                }
-            }
-
-            // Zᵀ = ½ Kᵀ M + δ P_12 into the last m columns of the left factor and the middle
-            // ones of the right; (QĜ)ᵀ = Ĝᵀ Q into the first p columns of the right one.
-            {
-                let (head, mut zt) = self.left.get_mut(..d, ..).split_at_col_mut(p + m);
-                for c in 0..m {
-                    let z = col_slice_mut(zt.rb_mut(), c, d);
-                    if last {
-                        z.fill(0.0);
-                    } else {
-                        z.copy_from_slice(col_slice(self.p[i].as_ref(), d + c, d));
-                        z.iter_mut().for_each(|x| *x *= dp);
-                    }
-                    for r in 0..m {
-                        axpy(z, 0.5 * self.m_i[(r, c)], col_slice(head.rb(), p + r, d));
-                    }
-                }
-                self.right.get_mut(..d, p..p + m).copy_from(zt.rb());
-                combine_columns(
-                    self.right.get_mut(..d, ..p),
-                    head.rb().get(.., ..p),
-                    pl.q.as_ref(),
-                    false,
-                );
-            }
-
-            // P^i_t = δ P_11 + upper([Ĝᵀ | Kᵀ | Zᵀ] [(QĜ)ᵀ | Zᵀ | Kᵀ]ᵀ) (eq. 1-3), in place.
-            // With P^i_{t+1} = scale · stored, P^i_t = (δ scale) · (stored_11 + product /
-            // (δ scale)): one triangular product accumulates into the stored triangle and the
-            // factor takes δ, so the triangle is never rescaled in a separate pass. At t = T
-            // (P_{T+1} = 0) the product replaces the triangle. Should the factor leave
-            // [2^-500, 2^500], the triangle absorbs it once.
-            let mut p11 = self.p[i].get_mut(..d, ..d);
-            let (accum, alpha) = if last {
-                self.scale[i] = 1.0;
-                (Accum::Replace, 1.0)
-            } else if (SCALE_MIN..=SCALE_MAX).contains(&dp) {
-                self.scale[i] = dp;
-                (Accum::Add, 1.0 / dp)
-            } else {
-                scale_upper(p11.rb_mut(), dp);
-                self.scale[i] = 1.0;
-                (Accum::Add, 1.0)
-            };
-            triangular::matmul(
-                p11,
-                BlockStructure::TriangularUpper,
-                accum,
-                self.left.get(..d, ..),
-                BlockStructure::Rectangular,
-                self.right.get(..d, ..).transpose(),
-                BlockStructure::Rectangular,
-                alpha,
-                par,
-            );
-        }
-        Ok(kappa)
     }
 
     /// Facts of the last solve.
@@ -633,8 +396,256 @@ impl Solver {
     }
 }
 
+/// One stage of the recursion on the solver's buffers; returns κ₁(H̃_t). `last` marks t = T (P, S,
+/// w at T+1 are 0). Compiled for AVX-512, AVX2 and the baseline, the best chosen at run time:
+/// the O(d) column loops of a stage run on the widest vectors the CPU has. Rust never fuses or
+/// reorders floating-point operations, so every version gives the same bits.
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx2+fma", "x86_64+avx2+fma"))]
+fn run_stage(
+    solver: &mut Solver,
+    pred: &Predictors,
+    costs: Costs<'_>,
+    t: usize,
+    last: bool,
+) -> Result<f64, BackwardError> {
+    let par = solver.settings.par;
+    let m = solver.dims.m();
+    let p = solver.dims.outputs;
+    let d = solver.dims.d(t);
+    let dt = d + m;
+    // G_tᵀ (d_t × p), column-major: its first d rows are G_{t,I}ᵀ, the last m are G_{t,u}ᵀ.
+    let gt = pred.g(t).transpose();
+    let (g_it, g_ut) = (gt.get(..d, ..), gt.get(d.., ..));
+
+    // 1. V = [G_{u^i}ᵀ Q^i]_i, (VG)ᵀ, H̃_t and the right-hand sides [g̃ | g̃'].
+    for (i, pl) in costs.players.iter().enumerate() {
+        let o = solver.offsets[i];
+        for r in o..o + pl.inputs {
+            for k in 0..p {
+                solver.v[(r, k)] = (0..p).map(|a| g_ut[(r, a)] * pl.q[(a, k)]).sum();
+            }
+        }
+    }
+    combine_columns(
+        solver.vgt.get_mut(..dt, ..),
+        gt,
+        solver.v.transpose(),
+        false,
+    );
+    let vgt = solver.vgt.get(..dt, ..);
+    for (i, pl) in costs.players.iter().enumerate() {
+        let (o, mi, delta) = (solver.offsets[i], pl.inputs, pl.discount);
+        let pi = solver.p[i].as_ref();
+        // δ_i P^i_{t+1} = δ_i scale_i · (stored triangle).
+        let dp = delta * solver.scale[i];
+        let l_t = pl.reference.at(t).expect("reference length checked");
+        for r in o..o + mi {
+            // g̃ column: −(G_tᵀQ^iG_t)_{..d, u^i} − δ (P^i_{t+1})_{..d, u^i}.
+            let rhs = col_slice_mut(solver.rhs_k.as_mut(), r, d);
+            let vg = col_slice(vgt, r, d);
+            if last {
+                rhs.iter_mut().zip(vg).for_each(|(y, v)| *y = -v);
+            } else {
+                let p12 = col_slice(pi, d + r, d);
+                for ((y, v), q) in rhs.iter_mut().zip(vg).zip(p12) {
+                    *y = -v - dp * q;
+                }
+            }
+            for c in 0..m {
+                let p22 = if last { 0.0 } else { sym(pi, d + r, d + c) };
+                solver.h[(r, c)] = vgt[(d + c, r)] + dp * p22;
+            }
+            let s2 = if last { 0.0 } else { solver.s[i][d + r] };
+            let vl: f64 = (0..p).map(|k| solver.v[(r, k)] * l_t[k]).sum();
+            solver.rhs_l[r] = vl - delta * s2;
+        }
+        let rii = &pl.r[i];
+        for r in 0..mi {
+            for c in 0..mi {
+                solver.h[(o + r, o + c)] += rii[(r, c)];
+            }
+        }
+    }
+
+    // Each player's stage problem must be strictly convex in their own input, or the
+    // stationary point is no best response: the (i, i) block of H̃_t must be positive definite.
+    for (i, pl) in costs.players.iter().enumerate() {
+        let (o, mi) = (solver.offsets[i], pl.inputs);
+        if !solver
+            .inv
+            .block_is_positive_definite(solver.h.as_ref(), o..o + mi)
+        {
+            return Err(BackwardError::NotConvex {
+                stage: t,
+                player: i,
+            });
+        }
+    }
+
+    // 2. Factor H̃_t once, judge it, and solve for K_t and L_t together:
+    // K_tᵀ = g̃ᵀ H̃_t^{-ᵀ} straight into the left factor, L_t = H̃_t^{-1} g̃'.
+    let kappa = solver.inv.invert(solver.h.as_ref());
+    if !(kappa.is_finite() && kappa <= solver.settings.max_condition) {
+        return Err(BackwardError::Singular {
+            stage: t,
+            condition: kappa,
+            limit: solver.settings.max_condition,
+        });
+    }
+    let (mut ghat_t, rest) = solver.left.get_mut(..d, ..).split_at_col_mut(p);
+    let (mut k_left, _) = rest.split_at_col_mut(m);
+    let inv = solver.inv.inverse();
+    combine_columns(
+        k_left.rb_mut(),
+        solver.rhs_k.get(..d, ..),
+        inv.transpose(),
+        false,
+    );
+    for r in 0..m {
+        solver.l[(r, t - 1)] = (0..m).map(|c| inv[(r, c)] * solver.rhs_l[c]).sum();
+    }
+    solver.kt[t - 1].copy_from(k_left.rb());
+    solver
+        .right
+        .get_mut(..d, p + m..p + 2 * m)
+        .copy_from(k_left.rb());
+    let l_t = solver.l.col(t - 1);
+
+    // 3. Ĝᵀ = G_Iᵀ + K_tᵀ G_uᵀ into the first p columns of the left factor; G_u L_t.
+    ghat_t.copy_from(g_it);
+    combine_columns(ghat_t, k_left.rb(), g_ut, true);
+    for k in 0..p {
+        solver.gul[k] = (0..m).map(|r| g_ut[(r, k)] * l_t[r]).sum();
+    }
+
+    // 4. Value updates per player.
+    for (i, pl) in costs.players.iter().enumerate() {
+        let delta = pl.discount;
+        let dp = delta * solver.scale[i];
+        let l_ref = pl.reference.at(t).expect("reference length checked");
+        // M^i = R^i + δ P^i_22 (full, symmetric).
+        for r in 0..m {
+            for c in 0..m {
+                let p22 = if last {
+                    0.0
+                } else {
+                    sym(solver.p[i].as_ref(), d + r, d + c)
+                };
+                solver.m_i[(r, c)] = dp * p22;
+            }
+        }
+        for (j, rij) in pl.r.iter().enumerate() {
+            let oj = solver.offsets[j];
+            for r in 0..rij.nrows() {
+                for c in 0..rij.ncols() {
+                    solver.m_i[(oj + r, oj + c)] += rij[(r, c)];
+                }
+            }
+        }
+        // e = G_u L − l, Qe, a = M L + δ S_2.
+        for k in 0..p {
+            solver.e[k] = solver.gul[k] - l_ref[k];
+        }
+        for a in 0..p {
+            solver.qe[a] = (0..p).map(|b| pl.q[(a, b)] * solver.e[b]).sum();
+        }
+        for r in 0..m {
+            solver.a[r] = (0..m).map(|c| solver.m_i[(r, c)] * l_t[c]).sum();
+        }
+        let half_lml = 0.5 * dot(l_t, solver.a.as_ref());
+        let mut s2_l = 0.0;
+        if !last {
+            for r in 0..m {
+                solver.a[r] += delta * solver.s[i][d + r];
+                s2_l += l_t[r] * solver.s[i][d + r];
+            }
+        }
+        // w^i_t (eq. 1-5).
+        let w_next = if last { 0.0 } else { solver.w[i] };
+        solver.w[i] =
+            0.5 * dot(solver.e.as_ref(), solver.qe.as_ref()) + half_lml + delta * (s2_l + w_next);
+
+        // S^i_t (eq. 1-4), in place over S^i_1: δ(S_1 + P_12 L) + Ĝᵀ Qe + Kᵀ a, as axpys
+        // over whole columns.
+        {
+            let (left, pi) = (solver.left.as_ref(), solver.p[i].as_ref());
+            let si = col_slice_mut(solver.s[i].as_mut().as_mat_mut(), 0, d);
+            if last {
+                si.fill(0.0);
+            } else {
+                si.iter_mut().for_each(|x| *x *= delta);
+                for r in 0..m {
+                    axpy(si, dp * l_t[r], col_slice(pi, d + r, d));
+                }
+            }
+            for k in 0..p {
+                axpy(si, solver.qe[k], col_slice(left, k, d));
+            }
+            for r in 0..m {
+                axpy(si, solver.a[r], col_slice(left, p + r, d));
+            }
+        }
+
+        // Zᵀ = ½ Kᵀ M + δ P_12 into the last m columns of the left factor and the middle
+        // ones of the right; (QĜ)ᵀ = Ĝᵀ Q into the first p columns of the right one.
+        {
+            let (head, mut zt) = solver.left.get_mut(..d, ..).split_at_col_mut(p + m);
+            for c in 0..m {
+                let z = col_slice_mut(zt.rb_mut(), c, d);
+                if last {
+                    z.fill(0.0);
+                } else {
+                    z.copy_from_slice(col_slice(solver.p[i].as_ref(), d + c, d));
+                    z.iter_mut().for_each(|x| *x *= dp);
+                }
+                for r in 0..m {
+                    axpy(z, 0.5 * solver.m_i[(r, c)], col_slice(head.rb(), p + r, d));
+                }
+            }
+            solver.right.get_mut(..d, p..p + m).copy_from(zt.rb());
+            combine_columns(
+                solver.right.get_mut(..d, ..p),
+                head.rb().get(.., ..p),
+                pl.q.as_ref(),
+                false,
+            );
+        }
+
+        // P^i_t = δ P_11 + upper([Ĝᵀ | Kᵀ | Zᵀ] [(QĜ)ᵀ | Zᵀ | Kᵀ]ᵀ) (eq. 1-3), in place.
+        // With P^i_{t+1} = scale · stored, P^i_t = (δ scale) · (stored_11 + product /
+        // (δ scale)): one triangular product accumulates into the stored triangle and the
+        // factor takes δ, so the triangle is never rescaled in a separate pass. At t = T
+        // (P_{T+1} = 0) the product replaces the triangle. Should the factor leave
+        // [2^-500, 2^500], the triangle absorbs it once.
+        let mut p11 = solver.p[i].get_mut(..d, ..d);
+        let (accum, alpha) = if last {
+            solver.scale[i] = 1.0;
+            (Accum::Replace, 1.0)
+        } else if (SCALE_MIN..=SCALE_MAX).contains(&dp) {
+            solver.scale[i] = dp;
+            (Accum::Add, 1.0 / dp)
+        } else {
+            scale_upper(p11.rb_mut(), dp);
+            solver.scale[i] = 1.0;
+            (Accum::Add, 1.0)
+        };
+        triangular::matmul(
+            p11,
+            BlockStructure::TriangularUpper,
+            accum,
+            solver.left.get(..d, ..),
+            BlockStructure::Rectangular,
+            solver.right.get(..d, ..).transpose(),
+            BlockStructure::Rectangular,
+            alpha,
+            par,
+        );
+    }
+    Ok(kappa)
+}
+
 /// Entry (r, c) of a symmetric matrix kept as its upper triangle.
-#[inline]
+#[inline(always)]
 fn sym(a: MatRef<'_, f64>, r: usize, c: usize) -> f64 {
     if r <= c {
         a[(r, c)]
@@ -658,7 +669,7 @@ fn scale_upper(mut a: MatMut<'_, f64>, by: f64) {
 }
 
 /// The first `len` entries of column `c` (every column of a `Mat` has unit stride).
-#[inline]
+#[inline(always)]
 fn col_slice(a: MatRef<'_, f64>, c: usize, len: usize) -> &[f64] {
     &a.col(c)
         .try_as_col_major()
@@ -667,7 +678,7 @@ fn col_slice(a: MatRef<'_, f64>, c: usize, len: usize) -> &[f64] {
 }
 
 /// The first `len` entries of column `c`, mutable.
-#[inline]
+#[inline(always)]
 fn col_slice_mut(a: MatMut<'_, f64>, c: usize, len: usize) -> &mut [f64] {
     &mut a
         .col_mut(c)
@@ -680,6 +691,7 @@ fn col_slice_mut(a: MatMut<'_, f64>, c: usize, len: usize) -> &mut [f64] {
 /// `x` (d × b, contiguous columns) weighted by a column of the small b × a matrix `c`. For the
 /// tall, thin products of a stage (d × ≤ p + m times ≤ p + m × ≤ p) this beats a general
 /// matmul, whose set-up costs more than the O(d·a·b) work. Allocates nothing.
+#[inline(always)]
 fn combine_columns(
     mut out: MatMut<'_, f64>,
     x: MatRef<'_, f64>,
@@ -703,11 +715,12 @@ fn combine_columns(
 }
 
 /// y += a·x over the shorter of the two.
-#[inline]
+#[inline(always)]
 fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
     y.iter_mut().zip(x).for_each(|(y, x)| *y += a * x);
 }
 
+#[inline(always)]
 fn dot(a: ColRef<'_, f64>, b: ColRef<'_, f64>) -> f64 {
     a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
 }
