@@ -7,7 +7,8 @@
 //! The rows of col(U_p, Y_p) are rank deficient (rank T_ini·m + n < T_ini(m + p)); their block
 //! of Z is compressed once by an SVD to an orthonormal basis U of its range, the behavior
 //! B_{T_ini}, with the rank cut stated in [`PredictorInfo`]. The rows that follow are
-//! re-triangularized against that basis (an LQ of a small block), which leaves
+//! re-triangularized against that basis (an LQ that folds the few columns the rotation filled into
+//! the triangle the QR left, O(q·fut²) rather than a second factorization), which leaves
 //!
 //! M_t = [[U Σ, 0], [C_t, L_t]],  L_t lower triangular (tm × tm),
 //!
@@ -132,16 +133,9 @@ impl Predictors {
         let sigma = &s[..r0];
 
         // Future rows in the rotated coordinates: [C1 | C2 | rest]; re-triangularize [C2 | rest].
-        let fut = n_rows - r0_rows;
         let rotated = z.get(r0_rows.., ..kw) * svd.V();
         let c1 = rotated.get(.., ..r0).to_owned();
-        let width = k - r0;
-        let mut bt = Mat::<f64>::zeros(width, fut);
-        bt.get_mut(..kw - r0, ..)
-            .copy_from(rotated.get(.., r0..).transpose());
-        bt.get_mut(kw - r0.., ..)
-            .copy_from(z.get(r0_rows.., kw..).transpose());
-        let lower = lq_lower(bt);
+        let lower = retriangularize(z.get(r0_rows.., kw..), rotated.get(.., r0..));
         let k2 = lower.ncols();
         let tm_max = t_max * m;
         if k2 < tm_max {
@@ -392,9 +386,91 @@ fn qr_upper(mut a: faer::MatMut<'_, f64>, par: Par) -> Mat<f64> {
     Mat::from_fn(k, cols, |i, j| if i <= j { a[(i, j)] } else { 0.0 })
 }
 
-/// L of an LQ factorization B = L Q₂ᵀ, given Bᵀ: the transpose of the R of Bᵀ.
-fn lq_lower(mut bt: Mat<f64>) -> Mat<f64> {
-    qr_upper(bt.as_mut(), Par::Seq).transpose().to_owned()
+/// L of an LQ factorization [T | D] = L Q₂ᵀ (fut × min(r + q, fut), lower trapezoidal) of
+/// the future rows after the past block's compression: T (fut × r) is the lower trapezoidal
+/// part of Z that the compression left alone, D (fut × q) the q = T_ini(m + p) − rank columns
+/// the rotation filled.
+///
+/// A general LQ would cost O(fut³); this one keeps T and folds D into it. Step j is a
+/// Householder reflection of the row entries (T_jj, D_j,:) onto T_jj, applied to the rows
+/// below: O(q·(fut − j)) flops, O(q·fut²) in all, with whole columns as the unit of work.
+/// When T has fewer columns than rows, the rows of D below T's last pivot are what remains,
+/// and a small QR of that (fut − r) × q block ends the factorization. With rich exact data
+/// q = T_ini·p − n (1 on the paper's game); with noisy data the past block has full rank and
+/// q = 0: T is already the factor. Allocates the result and a copy of D.
+fn retriangularize(t: MatRef<'_, f64>, d: MatRef<'_, f64>) -> Mat<f64> {
+    let (fut, r) = t.shape();
+    let q = d.ncols();
+    let width = (r + q).min(fut);
+    let mut lower = Mat::<f64>::zeros(fut, width);
+    lower.get_mut(.., ..r).copy_from(t);
+    let mut dense = d.to_owned();
+    let mut w = vec![0.0; fut];
+    let mut v = vec![0.0; q];
+    for j in 0..r {
+        // Reflection H = I − τ [1; v][1; v]ᵀ with (T_jj, D_j,:) H = (β, 0).
+        let alpha = lower[(j, j)];
+        let tail: f64 = (0..q).map(|l| dense[(j, l)] * dense[(j, l)]).sum();
+        if tail == 0.0 {
+            continue;
+        }
+        let norm = (alpha * alpha + tail).sqrt();
+        let beta = if alpha >= 0.0 { -norm } else { norm };
+        let tau = (beta - alpha) / beta;
+        for (l, vl) in v.iter_mut().enumerate() {
+            *vl = dense[(j, l)] / (alpha - beta);
+        }
+        lower[(j, j)] = beta;
+        for l in 0..q {
+            dense[(j, l)] = 0.0;
+        }
+        // Rows below j: w = T_:,j + D v, then T_:,j −= τ w, D_:,l −= τ v_l w.
+        let rows = j + 1..fut;
+        let w = &mut w[rows.clone()];
+        w.copy_from_slice(&column(lower.as_ref(), j)[rows.clone()]);
+        for (l, &vl) in v.iter().enumerate() {
+            for (wi, di) in w.iter_mut().zip(&column(dense.as_ref(), l)[rows.clone()]) {
+                *wi += vl * di;
+            }
+        }
+        for (ti, wi) in column_mut(lower.as_mut(), j)[rows.clone()]
+            .iter_mut()
+            .zip(&*w)
+        {
+            *ti -= tau * wi;
+        }
+        for (l, &vl) in v.iter().enumerate() {
+            let f = tau * vl;
+            for (di, wi) in column_mut(dense.as_mut(), l)[rows.clone()]
+                .iter_mut()
+                .zip(&*w)
+            {
+                *di -= f * wi;
+            }
+        }
+    }
+    if r < fut && q > 0 {
+        let mut rest = dense.get(r.., ..).transpose().to_owned();
+        let l_rest = qr_upper(rest.as_mut(), Par::Seq);
+        lower
+            .get_mut(r.., r..)
+            .copy_from(l_rest.transpose().get(.., ..width - r));
+    }
+    lower
+}
+
+fn column(a: MatRef<'_, f64>, c: usize) -> &[f64] {
+    a.col(c)
+        .try_as_col_major()
+        .expect("contiguous column")
+        .as_slice()
+}
+
+fn column_mut(a: faer::MatMut<'_, f64>, c: usize) -> &mut [f64] {
+    a.col_mut(c)
+        .try_as_col_major_mut()
+        .expect("contiguous column")
+        .as_slice_mut()
 }
 
 /// Predictors for horizons up to `t_max` after checking Assumption 1 at depth T_ini + t_max:
@@ -484,4 +560,54 @@ pub fn predictors_for_horizon(
         }));
     }
     Ok((pred, ol))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::retriangularize;
+    use faer::Mat;
+
+    /// [T | D] = L Q₂ᵀ: L is lower trapezoidal and L Lᵀ = [T | D][T | D]ᵀ to within
+    /// 20·fut·ε·‖[T | D]‖², for square and trapezoidal T, no D, and D wider than the rows
+    /// below T's last pivot.
+    #[test]
+    fn retriangularize_is_an_lq_of_the_triangle_and_the_columns() {
+        let entry =
+            |i: usize, j: usize, s: usize| (((i * 37 + j * 11 + s * 7) % 29) as f64 - 14.0) / 9.0;
+        for (fut, r, q) in [
+            (9, 9, 1),
+            (9, 9, 0),
+            (12, 7, 2),
+            (10, 4, 9),
+            (6, 0, 3),
+            (1, 1, 1),
+            (15, 15, 4),
+        ] {
+            let t = Mat::from_fn(fut, r, |i, j| if j <= i { entry(i, j, 1) } else { 0.0 });
+            let d = Mat::from_fn(fut, q, |i, j| entry(i, j, 2));
+            let l = retriangularize(t.as_ref(), d.as_ref());
+            assert_eq!(l.shape(), (fut, (r + q).min(fut)));
+            for j in 0..l.ncols() {
+                for i in 0..j {
+                    assert_eq!(
+                        l[(i, j)],
+                        0.0,
+                        "({fut}, {r}, {q}): L above its diagonal at ({i}, {j})"
+                    );
+                }
+            }
+            let b = Mat::from_fn(
+                fut,
+                r + q,
+                |i, j| if j < r { t[(i, j)] } else { d[(i, j - r)] },
+            );
+            let gram = &b * b.transpose();
+            let err = (&l * l.transpose() - &gram).norm_max();
+            let tol = 20.0 * fut as f64 * f64::EPSILON * b.norm_l2().powi(2);
+            assert!(
+                err <= tol,
+                "({fut}, {r}, {q}): ‖LLᵀ − BBᵀ‖ = {err:.2e} > {tol:.2e}"
+            );
+        }
+    }
 }
