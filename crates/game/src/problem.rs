@@ -130,7 +130,13 @@ pub const MAX_FILE_BYTES: u64 = 4 << 30;
 
 impl ProblemFile {
     /// Parses JSON text; a structural error names the JSON path.
+    ///
+    /// A file that parses is read once without tracking paths (about twice as fast); only a
+    /// file with an error is read again with the path tracked, to name where it is.
     pub fn from_json(text: &str) -> Result<ProblemFile, GameError> {
+        if let Ok(file) = serde_json::from_str(text) {
+            return Ok(file);
+        }
         let de = &mut serde_json::Deserializer::from_str(text);
         serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
