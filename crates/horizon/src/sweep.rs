@@ -129,11 +129,11 @@ pub fn sweep(
         )?,
     };
     let w = WindowDynamics::new(pred);
-    let changes = changes(&gains, costs);
-    let loops: Vec<_> = (0..opts.t_max)
+    // Per horizon, in parallel: its closed loop and its step of the convergence test.
+    let horizons: Vec<HorizonResult> = (0..opts.t_max)
         .into_par_iter()
         .map(|idx| {
-            closed_loop(
+            let (cl, _) = closed_loop(
                 &w,
                 costs,
                 gains.k[idx].as_ref(),
@@ -141,23 +141,19 @@ pub fn sweep(
                 z0,
                 opts.steps,
                 false,
-            )
-            .0
+            );
+            HorizonResult {
+                horizon: idx + 1,
+                k1: mat_to_rows(gains.k[idx].as_ref()),
+                l1: gains.l[idx].iter().copied().collect(),
+                closed_loop_cost: cl.cost,
+                spectral_radius: cl.spectral_radius,
+                divergent: cl.divergent,
+                change: (idx + 1 < opts.t_max).then(|| change(&gains, costs, idx)),
+            }
         })
         .collect();
-    let horizons: Vec<HorizonResult> = loops
-        .into_iter()
-        .enumerate()
-        .map(|(idx, cl)| HorizonResult {
-            horizon: idx + 1,
-            k1: mat_to_rows(gains.k[idx].as_ref()),
-            l1: gains.l[idx].iter().copied().collect(),
-            closed_loop_cost: cl.cost,
-            spectral_radius: cl.spectral_radius,
-            divergent: cl.divergent,
-            change: changes.get(idx).copied(),
-        })
-        .collect();
+    let changes: Vec<f64> = horizons.iter().filter_map(|h| h.change).collect();
     let selected = changes.iter().position(|&c| c <= opts.tol).map(|i| i + 1);
     let settled = match changes.iter().rposition(|&c| c.is_nan() || c > opts.tol) {
         Some(last_above) if last_above + 1 < changes.len() => Some(last_above + 2),
@@ -199,21 +195,17 @@ pub fn sweep(
     })
 }
 
-/// max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ for T = 1..T_max − 1 (spectral norm of each player's rows).
-fn changes(g: &FirstStageGains, costs: Costs<'_>) -> Vec<f64> {
+/// max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ at T = idx + 1 (spectral norm of each player's rows).
+fn change(g: &FirstStageGains, costs: Costs<'_>, idx: usize) -> f64 {
     let offsets = costs.input_offsets();
-    (0..g.k.len().saturating_sub(1))
-        .map(|idx| {
-            let diff: Mat<f64> = &g.k[idx] - &g.k[idx + 1];
-            costs
-                .players
-                .iter()
-                .enumerate()
-                .map(|(i, pl)| {
-                    let rows = diff.get(offsets[i]..offsets[i] + pl.inputs, ..);
-                    rows.singular_values().map(|s| s[0]).unwrap_or(f64::NAN)
-                })
-                .fold(0.0, f64::max)
+    let diff: Mat<f64> = &g.k[idx] - &g.k[idx + 1];
+    costs
+        .players
+        .iter()
+        .enumerate()
+        .map(|(i, pl)| {
+            let rows = diff.get(offsets[i]..offsets[i] + pl.inputs, ..);
+            rows.singular_values().map(|s| s[0]).unwrap_or(f64::NAN)
         })
-        .collect()
+        .fold(0.0, f64::max)
 }
