@@ -78,8 +78,9 @@ pub struct Predictors {
 impl Predictors {
     /// Factors the depth-(T_ini + T_max) data matrix once and forms every G_t.
     ///
-    /// Cost: one thin QR of the columns × (m+p)L matrix Xᵀ (2·columns·((m+p)L)² flops), then
-    /// O(((m+p)L)³) on the triangle and O(p m² T_max³) for the triangular solves. Allocates Xᵀ
+    /// Cost: one thin QR of the columns × (m+p)L matrix Xᵀ (2·columns·((m+p)L)² flops) beside
+    /// an SVD of its past block (columns × T_ini(m+p)), then O(q((m+p)L)²) on the triangle
+    /// (q = T_ini(m+p) − rank of the past block) and O(p m² T_max³) for the triangular solves. Allocates Xᵀ
     /// (refused beyond `opts.max_elements`), the triangle, and the G_t themselves.
     pub fn new(
         data: &[Trajectory],
