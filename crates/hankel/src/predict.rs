@@ -78,10 +78,11 @@ pub struct Predictors {
 impl Predictors {
     /// Factors the depth-(T_ini + T_max) data matrix once and forms every G_t.
     ///
-    /// Cost: one thin QR of the columns × (m+p)L matrix Xᵀ (2·columns·((m+p)L)² flops) beside
+    /// Cost: one thin QR of the columns × (m+p)L matrix Xᵀ (2·columns·((m+p)L)² flops) and
     /// an SVD of its past block (columns × T_ini(m+p)), then O(q((m+p)L)²) on the triangle
-    /// (q = T_ini(m+p) − rank of the past block) and O(p m² T_max³) for the triangular solves. Allocates Xᵀ
-    /// (refused beyond `opts.max_elements`), the triangle, and the G_t themselves.
+    /// (q = T_ini(m+p) − rank of the past block) and O(p m² T_max³) for the triangular
+    /// solves. Allocates Xᵀ (refused beyond `opts.max_elements`), the triangle, and the G_t
+    /// themselves.
     pub fn new(
         data: &[Trajectory],
         t_ini: usize,
@@ -329,15 +330,9 @@ fn triangle(
     r0_rows: usize,
 ) -> Result<(Mat<f64>, Vec<f64>), HankelError> {
     let mut xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
-    // The past block's singular values and the QR of the whole matrix run side by side; the QR
-    // overwrites the matrix, so the SVD gets its own copy of the block (c × T_ini(m + p)).
-    let past = xt.get(.., ..r0_rows).to_owned();
+    let past_sv = ddgame_pinv::singular_values(xt.get(.., ..r0_rows))?;
     let k = c.min(n_rows);
-    let (past_sv, r) = rayon::join(
-        || ddgame_pinv::singular_values(past.as_ref()),
-        || qr_upper(xt.as_mut(), qr_parallelism(c, n_rows)),
-    );
-    let past_sv = past_sv?;
+    let r = qr_upper(xt.as_mut(), qr_parallelism(c, n_rows));
     debug_assert_eq!(r.nrows(), k);
     drop(xt);
     Ok((r.transpose().to_owned(), past_sv))
