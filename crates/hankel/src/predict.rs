@@ -483,20 +483,11 @@ pub fn predictors_for_horizon(
     t_max: usize,
     opts: &RankOptions,
 ) -> Result<(Predictors, crate::rank::OrderLag), HankelError> {
-    if t_max == 0 {
-        let ol = crate::rank::OrderLag::analyze(data, opts)?;
-        if t_ini < ol.lag {
-            return Err(HankelError::TIniBelowLag { t_ini, lag: ol.lag });
-        }
-        return Err(HankelError::Argument(
-            "the horizon must be at least 1".into(),
-        ));
-    }
     let m = data.first().map_or(0, |w| w.u.ncols());
     let depth = t_ini.saturating_add(t_max);
     let cols = columns(data, depth.min(usize::MAX - 1)) as u128;
     // Fewer than mL columns rule the horizon out whatever the order: do not build the matrix.
-    let factor_now = !data.is_empty() && cols >= (m as u128) * depth as u128;
+    let factor_now = t_max > 0 && !data.is_empty() && cols >= (m as u128) * depth as u128;
     // The factorization is the longer task: it starts at once on this worker, and the probe
     // waits for another one to take it.
     let (pred, ol) = rayon::join(
@@ -506,6 +497,11 @@ pub fn predictors_for_horizon(
     let ol = ol?;
     if t_ini < ol.lag {
         return Err(HankelError::TIniBelowLag { t_ini, lag: ol.lag });
+    }
+    if t_max == 0 {
+        return Err(HankelError::Argument(
+            "the horizon must be at least 1".into(),
+        ));
     }
     let beyond = |opts: &RankOptions| -> HankelError {
         match crate::rank::RankReport::analyze(data, t_ini, opts) {

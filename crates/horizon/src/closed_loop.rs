@@ -205,30 +205,28 @@ impl StepMap {
             6 => self.apply_width::<6>(z, out),
             7 => self.apply_width::<7>(z, out),
             8 => self.apply_width::<8>(z, out),
-            width => {
-                out.fill(0.0);
-                for (zj, cj) in z.iter().zip(self.columns.chunks_exact(width)) {
-                    for (o, c) in out.iter_mut().zip(cj) {
-                        *o += c * zj;
-                    }
-                }
-                for (o, c) in out.iter_mut().zip(&self.offset) {
-                    *o += c;
-                }
-            }
+            _ => self.accumulate(z, out),
         }
     }
 
     #[inline(always)]
     fn apply_width<const W: usize>(&self, z: &[f64], out: &mut [f64]) {
         let mut acc = [0.0; W];
-        for (zj, cj) in z.iter().zip(self.columns.chunks_exact(W)) {
+        self.accumulate(z, &mut acc);
+        out.copy_from_slice(&acc);
+    }
+
+    /// acc = C z + c for acc of any width (its entries are overwritten).
+    #[inline(always)]
+    fn accumulate(&self, z: &[f64], acc: &mut [f64]) {
+        acc.fill(0.0);
+        for (zj, cj) in z.iter().zip(self.columns.chunks_exact(acc.len())) {
             for (a, c) in acc.iter_mut().zip(cj) {
                 *a += c * zj;
             }
         }
-        for ((o, a), c) in out.iter_mut().zip(&acc).zip(&self.offset) {
-            *o = c + a;
+        for (a, c) in acc.iter_mut().zip(&self.offset) {
+            *a += c;
         }
     }
 }

@@ -129,6 +129,7 @@ pub fn sweep(
         )?,
     };
     let w = WindowDynamics::new(pred);
+    let offsets = costs.input_offsets();
     // Per horizon, in parallel: its closed loop and its step of the convergence test.
     let horizons: Vec<HorizonResult> = (0..opts.t_max)
         .into_par_iter()
@@ -149,7 +150,7 @@ pub fn sweep(
                 closed_loop_cost: cl.cost,
                 spectral_radius: cl.spectral_radius,
                 divergent: cl.divergent,
-                change: (idx + 1 < opts.t_max).then(|| change(&gains, costs, idx)),
+                change: (idx + 1 < opts.t_max).then(|| change(&gains, costs, &offsets, idx)),
             }
         })
         .collect();
@@ -196,8 +197,8 @@ pub fn sweep(
 }
 
 /// max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ at T = idx + 1 (spectral norm of each player's rows).
-fn change(g: &FirstStageGains, costs: Costs<'_>, idx: usize) -> f64 {
-    let offsets = costs.input_offsets();
+/// `offsets`: where each player's rows start.
+fn change(g: &FirstStageGains, costs: Costs<'_>, offsets: &[usize], idx: usize) -> f64 {
     let diff: Mat<f64> = &g.k[idx] - &g.k[idx + 1];
     costs
         .players
