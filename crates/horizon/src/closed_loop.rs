@@ -2,6 +2,7 @@
 
 use ddgame_game::Costs;
 use faer::{ColRef, Mat, MatRef};
+use multiversion::multiversion;
 use serde::{Deserialize, Serialize};
 
 use crate::window::WindowDynamics;
@@ -21,16 +22,24 @@ pub struct ClosedLoop {
     pub steps: usize,
 }
 
-/// Steps simulated before their costs are added up (a buffer of CHUNK·(m + p) entries).
-const CHUNK: usize = 256;
+/// Closed loops simulated side by side, one per lane. Each step of one loop waits for the step
+/// before it, so a single loop runs at the latency of its sums; eight independent loops fill
+/// the same time with eight times the work, and their sums vectorize across lanes.
+pub const LANES: usize = 8;
+
+/// Steps simulated before their costs are added up (buffers of CHUNK·(m + p)·LANES entries).
+const CHUNK: usize = 128;
+
+/// One number per lane.
+type Lane = [f64; LANES];
 
 /// A recorded closed loop: inputs (steps × m) and outputs (steps × p).
 pub type InputsOutputs = (Mat<f64>, Mat<f64>);
 
 /// Simulates `steps` steps from the window `z0` with the stacked gains (K, L), all players
 /// together (rows in player order), and returns the costs; with `record`, also the inputs
-/// (steps × m) and outputs (steps × p), cut at the last finite step. Cost: O(steps · d_0 (m + p)) plus one d_0 × d_0
-/// eigenvalue problem.
+/// (steps × m) and outputs (steps × p), cut at the last finite step. Cost: O(steps · d_0 (m + p))
+/// plus one d_0 × d_0 eigenvalue problem.
 pub fn closed_loop(
     w: &WindowDynamics,
     costs: Costs<'_>,
@@ -40,193 +49,423 @@ pub fn closed_loop(
     steps: usize,
     record: bool,
 ) -> (ClosedLoop, Option<InputsOutputs>) {
-    let (m, p) = (w.m, w.p);
-    let offsets = costs.input_offsets();
-    let n = costs.players.len();
-    let d0 = z0.nrows();
-    // Row-major copies of the small matrices, so that the products of every step run over
-    // contiguous memory (the same sums in the same order as indexing entry by entry).
-    let rows = |a: MatRef<'_, f64>| -> Vec<f64> {
-        (0..a.nrows())
-            .flat_map(|r| (0..a.ncols()).map(move |c| a[(r, c)]))
-            .collect()
-    };
-    // y_k = G_z z + G_u (K z + L) = (G_z + G_u K) z + G_u L: with the closed-loop output map
-    // the outputs of a step no longer wait for its inputs, and [u_k; y_k] = C z_k + c with
-    // C = [K; G_z + G_u K], c = [L; G_u L].
-    let a_y = &w.g_z + &w.g_u * k;
-    let map = StepMap {
-        columns: (0..d0)
-            .flat_map(|j| {
-                let a_y = &a_y;
-                (0..m)
-                    .map(move |r| k[(r, j)])
-                    .chain((0..p).map(move |r| a_y[(r, j)]))
-            })
-            .collect(),
-        offset: (0..m)
-            .map(|r| l[r])
-            .chain((0..p).map(|r| (0..m).map(|c| w.g_u[(r, c)] * l[c]).sum()))
-            .collect(),
-    };
-    let qs: Vec<Vec<f64>> = costs.players.iter().map(|pl| rows(pl.q.as_ref())).collect();
-    let rs: Vec<Vec<Vec<f64>>> = costs
-        .players
-        .iter()
-        .map(|pl| pl.r.iter().map(|rij| rows(rij.as_ref())).collect())
-        .collect();
-    let refs: Vec<Vec<f64>> = costs
-        .players
-        .iter()
-        .map(|pl| {
-            let lref = pl.reference.constant().expect("constant reference");
-            (0..p).map(|a| lref[a]).collect()
-        })
-        .collect();
-    let inputs: Vec<usize> = costs.players.iter().map(|pl| pl.inputs).collect();
-    let discounts: Vec<f64> = costs.players.iter().map(|pl| pl.discount).collect();
-    let mut z: Vec<f64> = (0..d0).map(|c| z0[c]).collect();
-    let mut acc = vec![0.0; n];
-    let mut disc = vec![1.0; n];
-    let mut traj = record.then(|| (Mat::<f64>::zeros(steps, m), Mat::<f64>::zeros(steps, p)));
-    // Two passes per chunk of steps: first the recursion itself (u and y of each step wait only
-    // for the window), then the stage costs of all the chunk's steps at once, term by term
-    // across steps (each step's sum in the same order as before, but vectorized over steps),
-    // and last the discounted running sums. The chunk keeps the buffers small for any M.
-    // `vars[v]` holds variable v of [u; y] for each step of the chunk, `e[a]` output a − l^i_a.
-    let mut vars = vec![[0.0; CHUNK]; m + p];
-    let mut e = vec![[0.0; CHUNK]; p];
-    let mut stage = vec![[0.0; CHUNK]; n];
-    let mut uy = vec![0.0; m + p];
-    let mut done = 0;
-    let (mut left_range, mut costs_overflowed) = (false, false);
-    while done < steps && !left_range && !costs_overflowed {
-        let len = CHUNK.min(steps - done);
-        let mut simulated = 0;
-        for k in 0..len {
-            map.apply(&z, &mut uy);
-            // A closed loop that has left the floating-point range has no more steps to show.
-            if !uy.iter().all(|x| x.is_finite()) {
-                left_range = true;
-                break;
-            }
-            for (v, &x) in vars.iter_mut().zip(&uy) {
-                v[k] = x;
-            }
-            let (u, y) = uy.split_at(m);
-            w.shift_slice(&mut z, u, y);
-            simulated += 1;
-        }
-        let (us, ys) = vars.split_at(m);
-        for (i, st) in stage.iter_mut().enumerate() {
-            let st = &mut st[..simulated];
-            st.fill(0.0);
-            for (ea, (ya, la)) in e.iter_mut().zip(ys.iter().zip(&refs[i])) {
-                for (ek, yk) in ea.iter_mut().zip(&ya[..simulated]) {
-                    *ek = yk - la;
-                }
-            }
-            let q = &qs[i];
-            for a in 0..p {
-                for b in 0..p {
-                    let (ea, eb, qab) = (&e[a][..simulated], &e[b][..simulated], q[a * p + b]);
-                    for ((s, x), y) in st.iter_mut().zip(ea).zip(eb) {
-                        *s += x * qab * y;
-                    }
-                }
-            }
-            for (j, rij) in rs[i].iter().enumerate() {
-                let (o, mj) = (offsets[j], inputs[j]);
-                for a in 0..mj {
-                    for b in 0..mj {
-                        let (ua, ub) = (&us[o + a][..simulated], &us[o + b][..simulated]);
-                        let rab = rij[a * mj + b];
-                        for ((s, x), y) in st.iter_mut().zip(ua).zip(ub) {
-                            *s += x * rab * y;
-                        }
-                    }
-                }
-            }
-        }
-        for k in 0..simulated {
-            for i in 0..n {
-                acc[i] += 0.5 * disc[i] * stage[i][k];
-                disc[i] *= discounts[i];
-            }
-            if let Some((tu, ty)) = traj.as_mut() {
-                for r in 0..m {
-                    tu[(done + k, r)] = us[r][k];
-                }
-                for r in 0..p {
-                    ty[(done + k, r)] = ys[r][k];
-                }
-            }
-            if !record && !acc.iter().all(|c| c.is_finite()) {
-                // The costs overflowed: further steps cannot change them.
-                costs_overflowed = true;
-                simulated = k + 1;
-                break;
-            }
-        }
-        done += simulated;
-    }
-    if left_range && !costs_overflowed {
-        acc.iter_mut().for_each(|c| *c = f64::INFINITY);
-    }
-    let traj = traj.map(|(tu, ty)| (tu.get(..done, ..).to_owned(), ty.get(..done, ..).to_owned()));
-    let rho = spectral_radius(w, k);
-    let result = ClosedLoop {
-        cost: acc.iter().map(|&c| c.is_finite().then_some(c)).collect(),
-        spectral_radius: rho,
-        // A NaN radius (failed eigenvalues) counts as divergent too.
-        divergent: rho.is_nan() || rho >= 1.0,
-        steps: done,
-    };
-    (result, traj)
+    let (mut loops, traj) = simulate(w, costs, &[(k, l)], z0, steps, record);
+    (loops.remove(0), traj)
 }
 
-/// [u_k; y_k] = C z_k + c, with C (m + p) × d_0 kept column by column.
+/// [`closed_loop`] without recording for several gains (K, L) at once, [`LANES`] of them side
+/// by side: each result is the one [`closed_loop`] gives for those gains, to the bit.
+pub fn closed_loops(
+    w: &WindowDynamics,
+    costs: Costs<'_>,
+    gains: &[(MatRef<'_, f64>, ColRef<'_, f64>)],
+    z0: ColRef<'_, f64>,
+    steps: usize,
+) -> Vec<ClosedLoop> {
+    gains
+        .chunks(LANES)
+        .flat_map(|batch| simulate(w, costs, batch, z0, steps, false).0)
+        .collect()
+}
+
+/// Per lane: where its loop stands.
+#[derive(Clone, Copy, Default)]
+struct LaneState {
+    /// Steps whose costs are in the running sums.
+    done: usize,
+    /// The inputs or outputs left the floating-point range.
+    left_range: bool,
+    /// The costs overflowed: further steps cannot change them.
+    overflowed: bool,
+}
+
+impl LaneState {
+    fn running(&self) -> bool {
+        !(self.left_range || self.overflowed)
+    }
+}
+
+/// The closed loops of up to [`LANES`] gains, each lane as a loop of its own would run; with
+/// `record` (one gain only), also its inputs and outputs.
+fn simulate(
+    w: &WindowDynamics,
+    costs: Costs<'_>,
+    gains: &[(MatRef<'_, f64>, ColRef<'_, f64>)],
+    z0: ColRef<'_, f64>,
+    steps: usize,
+    record: bool,
+) -> (Vec<ClosedLoop>, Option<InputsOutputs>) {
+    let lanes = gains.len();
+    assert!((1..=LANES).contains(&lanes), "1 to {LANES} gains per batch");
+    assert!(!record || lanes == 1, "only a single loop is recorded");
+    let (m, p, t_ini) = (w.m, w.p, w.t_ini);
+    let um = t_ini * m;
+    // Lanes beyond the gains given repeat the last one; their results are dropped.
+    let maps: Vec<StepMap> = (0..LANES)
+        .map(|lane| {
+            let (k, l) = gains[lane.min(lanes - 1)];
+            StepMap::new(w, k, l)
+        })
+        .collect();
+    let map = StepLanes::interleave(&maps);
+    let terms = CostTerms::new(costs, p);
+    let n = terms.output.len();
+    // The windows of a chunk's steps, as a history of [u; y] per step: step k of the chunk
+    // sees the T_ini steps before it and writes its own [u; y] after them, so that no window
+    // is ever shifted.
+    let mut hist = History {
+        t_ini,
+        m,
+        p,
+        uy: vec![[0.0; LANES]; (t_ini + CHUNK) * (m + p)],
+    };
+    for s in 0..t_ini {
+        for c in 0..m {
+            hist.uy[s * (m + p) + c] = [z0[s * m + c]; LANES];
+        }
+        for c in 0..p {
+            hist.uy[s * (m + p) + m + c] = [z0[um + s * p + c]; LANES];
+        }
+    }
+    let mut sums = RunningSums {
+        acc: vec![[0.0; LANES]; n],
+        disc: vec![[1.0; LANES]; n],
+    };
+    let mut state = [LaneState::default(); LANES];
+    let mut traj = record.then(|| (Mat::<f64>::zeros(steps, m), Mat::<f64>::zeros(steps, p)));
+    // Two passes per chunk of steps: first the recursions themselves (u and y of a step wait
+    // only for the window), then the stage costs of the chunk's steps and the discounted
+    // running sums, each lane's sums in the order a loop of its own would add them.
+    let mut chunk_start = 0;
+    while chunk_start < steps && state[..lanes].iter().any(LaneState::running) {
+        let chunk = CHUNK.min(steps - chunk_start);
+        // Steps of the chunk each lane takes: all of them while it runs.
+        let mut len: [usize; LANES] =
+            std::array::from_fn(|lane| if state[lane].running() { chunk } else { 0 });
+        simulate_chunk(&map, &mut hist, chunk, &mut len);
+        let left: [bool; LANES] =
+            std::array::from_fn(|lane| state[lane].running() && len[lane] < chunk);
+        let overflowed = add_chunk_costs(&terms, &hist, &mut sums, &mut len, !record);
+        for (lane, st) in state.iter_mut().enumerate() {
+            st.done += len[lane];
+            st.left_range |= left[lane];
+            st.overflowed |= overflowed[lane];
+        }
+        if let Some((tu, ty)) = traj.as_mut() {
+            for k in 0..len[0] {
+                let uy = hist.step(t_ini + k);
+                for r in 0..m {
+                    tu[(chunk_start + k, r)] = uy[r][0];
+                }
+                for r in 0..p {
+                    ty[(chunk_start + k, r)] = uy[m + r][0];
+                }
+            }
+        }
+        // The last T_ini steps are the window of the next chunk's first step.
+        hist.uy
+            .copy_within(chunk * (m + p)..(chunk + t_ini) * (m + p), 0);
+        chunk_start += chunk;
+    }
+    let traj = traj.map(|(tu, ty)| {
+        let done = state[0].done;
+        (tu.get(..done, ..).to_owned(), ty.get(..done, ..).to_owned())
+    });
+    let loops = (0..lanes)
+        .map(|lane| {
+            let st = state[lane];
+            let cost = sums
+                .acc
+                .iter()
+                .map(|c| {
+                    // A loop that left the floating-point range has an infinite cost.
+                    let c = if st.left_range && !st.overflowed {
+                        f64::INFINITY
+                    } else {
+                        c[lane]
+                    };
+                    c.is_finite().then_some(c)
+                })
+                .collect();
+            let rho = spectral_radius(w, gains[lane].0);
+            ClosedLoop {
+                cost,
+                spectral_radius: rho,
+                // A NaN radius (failed eigenvalues) counts as divergent too.
+                divergent: rho.is_nan() || rho >= 1.0,
+                steps: st.done,
+            }
+        })
+        .collect();
+    (loops, traj)
+}
+
+/// Inputs and outputs of the steps of a chunk, after the T_ini steps before it.
+struct History {
+    t_ini: usize,
+    m: usize,
+    p: usize,
+    /// [u; y] of each step, m + p entries per step.
+    uy: Vec<Lane>,
+}
+
+impl History {
+    /// [u; y] of step `at` of the history (the chunk's step k is at T_ini + k).
+    fn step(&self, at: usize) -> &[Lane] {
+        let w = self.m + self.p;
+        &self.uy[at * w..(at + 1) * w]
+    }
+}
+
+/// The players' stage costs as lists of terms x_a·c·x_b, in the order of
+/// (y − l^i)ᵀ Q^i (y − l^i) + Σ_j (u^j)ᵀ R^{ij} u^j written out entry by entry.
+struct CostTerms {
+    /// Per player: (a, b, Q^i_ab) on the output errors e = y − l^i.
+    output: Vec<Vec<(usize, usize, f64)>>,
+    /// Per player: (a, b, R^{ij}_ab) on the inputs u (indices into all m of them).
+    input: Vec<Vec<(usize, usize, f64)>>,
+    reference: Vec<Vec<f64>>,
+    discount: Vec<f64>,
+}
+
+impl CostTerms {
+    fn new(costs: Costs<'_>, p: usize) -> CostTerms {
+        let players = costs.players;
+        let offsets = costs.input_offsets();
+        let entries = |a: MatRef<'_, f64>, o: usize| -> Vec<(usize, usize, f64)> {
+            (0..a.nrows())
+                .flat_map(|r| (0..a.ncols()).map(move |c| (o + r, o + c, a[(r, c)])))
+                .collect()
+        };
+        CostTerms {
+            output: players.iter().map(|pl| entries(pl.q.as_ref(), 0)).collect(),
+            input: players
+                .iter()
+                .map(|pl| {
+                    pl.r.iter()
+                        .zip(&offsets)
+                        .flat_map(|(rij, &o)| entries(rij.as_ref(), o))
+                        .collect()
+                })
+                .collect(),
+            reference: players
+                .iter()
+                .map(|pl| {
+                    let lref = pl.reference.constant().expect("constant reference");
+                    (0..p).map(|a| lref[a]).collect()
+                })
+                .collect(),
+            discount: players.iter().map(|pl| pl.discount).collect(),
+        }
+    }
+}
+
+/// Σ_k ½ δ_i^{k−1} × stage cost, and δ_i^k, per player and lane.
+struct RunningSums {
+    acc: Vec<Lane>,
+    disc: Vec<Lane>,
+}
+
+/// Adds the stage costs of the chunk's steps 0..`len[lane]` to the running sums of each lane.
+/// With `stop_on_overflow`, a lane whose sums stop being finite at step k stops there
+/// (`len[lane]` becomes k + 1, its sums stay as they are at that step) and is returned as
+/// overflowed. Compiled for AVX-512, AVX2 and the baseline (the same bits in each).
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx2+fma", "x86_64+avx2+fma"))]
+fn add_chunk_costs(
+    terms: &CostTerms,
+    hist: &History,
+    sums: &mut RunningSums,
+    len: &mut [usize; LANES],
+    stop_on_overflow: bool,
+) -> [bool; LANES] {
+    let mut overflowed = [false; LANES];
+    // Every lane takes the steps before `all_on`; only a lane that stopped within the chunk
+    // needs the masked update after that.
+    let mut all_on = len.iter().copied().min().unwrap_or(0);
+    let longest = len.iter().copied().max().unwrap_or(0);
+    let mut e = vec![[0.0; LANES]; hist.p];
+    for k in 0..longest {
+        let (us, ys) = hist.step(hist.t_ini + k).split_at(hist.m);
+        let on: [bool; LANES] = std::array::from_fn(|lane| k < len[lane]);
+        for i in 0..terms.output.len() {
+            // Stage cost of player i in every lane; the ½ comes with the discount below.
+            for (ea, (ya, la)) in e.iter_mut().zip(ys.iter().zip(&terms.reference[i])) {
+                *ea = std::array::from_fn(|lane| ya[lane] - la);
+            }
+            let mut s = [0.0; LANES];
+            for &(a, b, q) in &terms.output[i] {
+                s = quad_term(s, &e[a], q, &e[b]);
+            }
+            for &(a, b, r) in &terms.input[i] {
+                s = quad_term(s, &us[a], r, &us[b]);
+            }
+            let (acc, disc, delta) = (&mut sums.acc[i], &mut sums.disc[i], terms.discount[i]);
+            if k < all_on {
+                *acc = std::array::from_fn(|lane| acc[lane] + 0.5 * disc[lane] * s[lane]);
+                *disc = std::array::from_fn(|lane| disc[lane] * delta);
+            } else {
+                for lane in 0..LANES {
+                    if on[lane] {
+                        acc[lane] += 0.5 * disc[lane] * s[lane];
+                        disc[lane] *= delta;
+                    }
+                }
+            }
+        }
+        if stop_on_overflow {
+            // x·0 is ±0 for a finite x and NaN otherwise; lanes not taking this step add nothing.
+            let mut probe = [0.0; LANES];
+            for c in &sums.acc {
+                probe = std::array::from_fn(|lane| {
+                    if on[lane] {
+                        probe[lane] + c[lane] * 0.0
+                    } else {
+                        probe[lane]
+                    }
+                });
+            }
+            if probe.iter().sum::<f64>() != 0.0 {
+                for lane in 0..LANES {
+                    if probe[lane] != 0.0 {
+                        overflowed[lane] = true;
+                        len[lane] = k + 1;
+                    }
+                }
+                all_on = all_on.min(k + 1);
+            }
+        }
+    }
+    overflowed
+}
+
+/// s + x·q·y lane by lane, in that order.
+#[inline(always)]
+fn quad_term(s: Lane, x: &Lane, q: f64, y: &Lane) -> Lane {
+    std::array::from_fn(|lane| s[lane] + x[lane] * q * y[lane])
+}
+
+/// [u_k; y_k] = C z_k + c of one loop, C ((m + p) × d_0) kept column by column.
+///
+/// y_k = G_z z + G_u (K z + L) = (G_z + G_u K) z + G_u L: with the closed-loop output map the
+/// outputs of a step no longer wait for its inputs, and C = [K; G_z + G_u K], c = [L; G_u L].
 struct StepMap {
     columns: Vec<f64>,
     offset: Vec<f64>,
 }
 
 impl StepMap {
-    /// out = C z + c, each entry c_r + Σ_j C_rj z_j with the sum in order of j (as a dot
-    /// product of row r would add it), all rows at once. For the small widths of real games
-    /// the width is a constant in the loop, so that the rows live in registers.
-    #[inline]
-    fn apply(&self, z: &[f64], out: &mut [f64]) {
-        match out.len() {
-            2 => self.apply_width::<2>(z, out),
-            3 => self.apply_width::<3>(z, out),
-            4 => self.apply_width::<4>(z, out),
-            5 => self.apply_width::<5>(z, out),
-            6 => self.apply_width::<6>(z, out),
-            7 => self.apply_width::<7>(z, out),
-            8 => self.apply_width::<8>(z, out),
-            _ => self.accumulate(z, out),
+    fn new(w: &WindowDynamics, k: MatRef<'_, f64>, l: ColRef<'_, f64>) -> StepMap {
+        let (m, p) = (w.m, w.p);
+        let a_y = &w.g_z + &w.g_u * k;
+        StepMap {
+            columns: (0..k.ncols())
+                .flat_map(|j| {
+                    let a_y = &a_y;
+                    (0..m)
+                        .map(move |r| k[(r, j)])
+                        .chain((0..p).map(move |r| a_y[(r, j)]))
+                })
+                .collect(),
+            offset: (0..m)
+                .map(|r| l[r])
+                .chain((0..p).map(|r| (0..m).map(|c| w.g_u[(r, c)] * l[c]).sum()))
+                .collect(),
+        }
+    }
+}
+
+/// The step maps of [`LANES`] loops side by side: `columns[j·(m + p) + r]` holds C_rj of
+/// every lane, `offset[r]` c_r.
+struct StepLanes {
+    width: usize,
+    columns: Vec<Lane>,
+    offset: Vec<Lane>,
+}
+
+/// Rows of [u; y] summed together in one pass over the window: few enough that their sums
+/// stay in registers.
+const ROW_BLOCK: usize = 4;
+
+impl StepLanes {
+    fn interleave(maps: &[StepMap]) -> StepLanes {
+        let side_by_side = |entries: &dyn Fn(&StepMap) -> &[f64]| -> Vec<Lane> {
+            (0..entries(&maps[0]).len())
+                .map(|x| std::array::from_fn(|lane| entries(&maps[lane])[x]))
+                .collect()
+        };
+        StepLanes {
+            width: maps[0].offset.len(),
+            columns: side_by_side(&|s| &s.columns),
+            offset: side_by_side(&|s| &s.offset),
         }
     }
 
+    /// out = C z + c in every lane, each entry c_r + Σ_j C_rj z_j with the sum in order of j
+    /// (as a dot product of row r would add it), for the window z = col(u_{k−T_ini}, …,
+    /// u_{k−1}, y_{k−T_ini}, …, y_{k−1}) of `past`, the [u; y] of the T_ini steps before. The
+    /// rows go in blocks of up to [`ROW_BLOCK`], each block one pass over z.
     #[inline(always)]
-    fn apply_width<const W: usize>(&self, z: &[f64], out: &mut [f64]) {
-        let mut acc = [0.0; W];
-        self.accumulate(z, &mut acc);
-        out.copy_from_slice(&acc);
+    fn apply(&self, past: &[Lane], m: usize, out: &mut [Lane]) {
+        let mut start = 0;
+        while start < self.width {
+            match (self.width - start).min(ROW_BLOCK) {
+                1 => self.rows::<1>(start, past, m, out),
+                2 => self.rows::<2>(start, past, m, out),
+                3 => self.rows::<3>(start, past, m, out),
+                _ => self.rows::<ROW_BLOCK>(start, past, m, out),
+            }
+            start += ROW_BLOCK;
+        }
     }
 
-    /// acc = C z + c for acc of any width (its entries are overwritten).
+    /// Rows start..start + B of [`StepLanes::apply`].
     #[inline(always)]
-    fn accumulate(&self, z: &[f64], acc: &mut [f64]) {
-        acc.fill(0.0);
-        for (zj, cj) in z.iter().zip(self.columns.chunks_exact(acc.len())) {
-            for (a, c) in acc.iter_mut().zip(cj) {
-                *a += c * zj;
+    fn rows<const B: usize>(&self, start: usize, past: &[Lane], m: usize, out: &mut [Lane]) {
+        let w = self.width;
+        let mut acc = [[0.0; LANES]; B];
+        let mut columns = self.columns.chunks_exact(w);
+        // The inputs of the window first, then its outputs: the order of z.
+        for (lo, hi) in [(0, m), (m, w)] {
+            for uy in past.chunks_exact(w) {
+                for (zj, cj) in uy[lo..hi].iter().zip(columns.by_ref()) {
+                    for (a, c) in acc.iter_mut().zip(&cj[start..start + B]) {
+                        *a = std::array::from_fn(|lane| a[lane] + c[lane] * zj[lane]);
+                    }
+                }
             }
         }
-        for (a, c) in acc.iter_mut().zip(&self.offset) {
-            *a += c;
+        for ((o, a), c) in out[start..start + B]
+            .iter_mut()
+            .zip(acc)
+            .zip(&self.offset[start..])
+        {
+            *o = std::array::from_fn(|lane| a[lane] + c[lane]);
+        }
+    }
+}
+
+/// Steps 0..`chunk` of every lane: step k reads its window from the histories and appends its
+/// u and y to them. A lane whose u or y leaves the floating-point range at step k stops there:
+/// `len[lane]` (`chunk` for a running lane, 0 for a stopped one) becomes k. Compiled for
+/// AVX-512, AVX2 and the baseline (the same bits in each).
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx2+fma", "x86_64+avx2+fma"))]
+fn simulate_chunk(map: &StepLanes, hist: &mut History, chunk: usize, len: &mut [usize; LANES]) {
+    let (t_ini, m, w) = (hist.t_ini, hist.m, map.width);
+    for k in 0..chunk {
+        let (past, next) = hist.uy[k * w..(k + t_ini + 1) * w].split_at_mut(t_ini * w);
+        map.apply(past, m, next);
+        // x·0 is ±0 for a finite x and NaN otherwise.
+        let mut probe = [0.0; LANES];
+        for x in next.iter() {
+            probe = std::array::from_fn(|lane| probe[lane] + x[lane] * 0.0);
+        }
+        if probe.iter().sum::<f64>() != 0.0 {
+            for (l, pr) in len.iter_mut().zip(probe) {
+                // A closed loop that has left the floating-point range has no more steps.
+                if *l == chunk && pr != 0.0 {
+                    *l = k;
+                }
+            }
         }
     }
 }
@@ -246,31 +485,51 @@ fn spectral_radius(w: &WindowDynamics, k: MatRef<'_, f64>) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::StepMap;
+    use super::{Lane, StepLanes, StepMap, LANES};
 
-    /// Every width, the constant ones and the general one, adds each row in the order of a
-    /// dot product of that row: the results agree to the bit.
+    /// Every width, the constant ones and the general one, adds each row of each lane in the
+    /// order of a dot product of that row: the results agree to the bit.
     #[test]
-    fn step_map_adds_like_a_dot_product_per_row() {
-        let d0 = 11;
+    fn step_lanes_add_like_a_dot_product_per_row() {
+        let t_ini = 3;
         for width in 1..=12 {
-            let entry = |r: usize, j: usize| ((r * 31 + j * 17) % 23) as f64 / 7.0 - 1.3;
-            let map = StepMap {
-                columns: (0..d0)
-                    .flat_map(|j| (0..width).map(move |r| entry(r, j)))
-                    .collect(),
-                offset: (0..width).map(|r| 0.1 * r as f64 - 0.35).collect(),
+            let (m, d0) = (width / 2, t_ini * width);
+            let entry = |lane: usize, r: usize, j: usize| {
+                ((r * 31 + j * 17 + lane * 7) % 23) as f64 / 7.0 - 1.3
             };
-            let z: Vec<f64> = (0..d0).map(|j| (j as f64 * 0.77).sin() * 1e3).collect();
-            let mut out = vec![f64::NAN; width];
-            map.apply(&z, &mut out);
-            for (r, o) in out.iter().enumerate() {
-                let dot: f64 = (0..d0).map(|j| entry(r, j) * z[j]).sum();
-                assert_eq!(
-                    o.to_bits(),
-                    (map.offset[r] + dot).to_bits(),
-                    "width {width}, row {r}"
-                );
+            let maps: Vec<StepMap> = (0..LANES)
+                .map(|lane| StepMap {
+                    columns: (0..d0)
+                        .flat_map(|j| (0..width).map(move |r| entry(lane, r, j)))
+                        .collect(),
+                    offset: (0..width).map(|r| 0.1 * (r + lane) as f64 - 0.35).collect(),
+                })
+                .collect();
+            let lanes = StepLanes::interleave(&maps);
+            // z = col(u…, y…) in window order, and the same numbers as [u; y] per step.
+            let z: Vec<Lane> = (0..d0)
+                .map(|j| std::array::from_fn(|lane| ((j + 3 * lane) as f64 * 0.77).sin() * 1e3))
+                .collect();
+            let p = width - m;
+            let past: Vec<Lane> = (0..t_ini)
+                .flat_map(|s| {
+                    let z = &z;
+                    (0..m)
+                        .map(move |c| z[s * m + c])
+                        .chain((0..p).map(move |c| z[t_ini * m + s * p + c]))
+                })
+                .collect();
+            let mut out = vec![[f64::NAN; LANES]; width];
+            lanes.apply(&past, m, &mut out);
+            for lane in 0..LANES {
+                for (r, o) in out.iter().enumerate() {
+                    let dot: f64 = (0..d0).map(|j| entry(lane, r, j) * z[j][lane]).sum();
+                    assert_eq!(
+                        o[lane].to_bits(),
+                        (maps[lane].offset[r] + dot).to_bits(),
+                        "width {width}, lane {lane}, row {r}"
+                    );
+                }
             }
         }
     }

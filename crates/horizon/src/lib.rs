@@ -24,7 +24,7 @@ mod play;
 mod sweep;
 mod window;
 
-pub use closed_loop::{closed_loop, ClosedLoop, InputsOutputs};
+pub use closed_loop::{closed_loop, closed_loops, ClosedLoop, InputsOutputs, LANES};
 pub use error::HorizonError;
 pub use gains::{backward_gains, window_gains, FirstStageGains};
 pub use play::{play, Play, RecedingHorizon, Trajectory};

@@ -7,7 +7,7 @@ use faer::{ColRef, Mat};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::closed_loop::closed_loop;
+use crate::closed_loop::{closed_loops, LANES};
 use crate::gains::{backward_gains, window_gains, FirstStageGains};
 use crate::window::WindowDynamics;
 use crate::HorizonError;
@@ -130,28 +130,29 @@ pub fn sweep(
     };
     let w = WindowDynamics::new(pred);
     let offsets = costs.input_offsets();
-    // Per horizon, in parallel: its closed loop and its step of the convergence test.
-    let horizons: Vec<HorizonResult> = (0..opts.t_max)
+    // In parallel, LANES horizons at a time: their closed loops side by side, and each one's
+    // step of the convergence test.
+    let batches: Vec<usize> = (0..opts.t_max).step_by(LANES).collect();
+    let horizons: Vec<HorizonResult> = batches
         .into_par_iter()
-        .map(|idx| {
-            let (cl, _) = closed_loop(
-                &w,
-                costs,
-                gains.k[idx].as_ref(),
-                gains.l[idx].as_ref(),
-                z0,
-                opts.steps,
-                false,
-            );
-            HorizonResult {
-                horizon: idx + 1,
-                k1: mat_to_rows(gains.k[idx].as_ref()),
-                l1: gains.l[idx].iter().copied().collect(),
-                closed_loop_cost: cl.cost,
-                spectral_radius: cl.spectral_radius,
-                divergent: cl.divergent,
-                change: (idx + 1 < opts.t_max).then(|| change(&gains, costs, &offsets, idx)),
-            }
+        .flat_map_iter(|start| {
+            let idxs = start..(start + LANES).min(opts.t_max);
+            let batch: Vec<_> = idxs
+                .clone()
+                .map(|idx| (gains.k[idx].as_ref(), gains.l[idx].as_ref()))
+                .collect();
+            let loops = closed_loops(&w, costs, &batch, z0, opts.steps);
+            idxs.zip(loops)
+                .map(|(idx, cl)| HorizonResult {
+                    horizon: idx + 1,
+                    k1: mat_to_rows(gains.k[idx].as_ref()),
+                    l1: gains.l[idx].iter().copied().collect(),
+                    closed_loop_cost: cl.cost,
+                    spectral_radius: cl.spectral_radius,
+                    divergent: cl.divergent,
+                    change: (idx + 1 < opts.t_max).then(|| change(&gains, costs, &offsets, idx)),
+                })
+                .collect::<Vec<_>>()
         })
         .collect();
     let changes: Vec<f64> = horizons.iter().filter_map(|h| h.change).collect();

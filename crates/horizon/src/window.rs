@@ -100,18 +100,4 @@ impl WindowDynamics {
             zs[um + (t_ini - 1) * p + j] = y[j];
         }
     }
-
-    /// [`WindowDynamics::shift`] on plain slices (z: d_0 entries, u: m, y: p).
-    pub(crate) fn shift_slice(&self, z: &mut [f64], u: &[f64], y: &[f64]) {
-        let (m, p, t_ini) = (self.m, self.p, self.t_ini);
-        let um = t_ini * m;
-        for r in 0..um - m {
-            z[r] = z[r + m];
-        }
-        z[um - m..um].copy_from_slice(&u[..m]);
-        for r in um..um + (t_ini - 1) * p {
-            z[r] = z[r + p];
-        }
-        z[um + (t_ini - 1) * p..um + t_ini * p].copy_from_slice(&y[..p]);
-    }
 }
