@@ -129,8 +129,9 @@ pub fn backward_gains(
 ///
 /// Step T of the coupled recursion on (F, E, G_z, G_u) from P̄ = 0 is the first stage of the
 /// T-stage game; its gain, projected onto B_{T_ini}, is K_1(T), and L̄ is L_1(T).
-/// Cost: T_max steps of O(N(d_0³ + d_0²(m + p))) with d_0 = T_ini(m + p); allocation-free
-/// steps (the outputs and the recursion's buffers are allocated once).
+/// Cost: T_max steps of O(N(d_0³ + d_0²(m + p))) with d_0 = T_ini(m + p), then one projection
+/// of all T_max gains stacked (two products of T_max·m rows); allocation-free steps (the
+/// outputs and the recursion's buffers are allocated once).
 pub fn window_gains(
     pred: &Predictors,
     costs: Costs<'_>,
@@ -161,13 +162,22 @@ pub fn window_gains(
             .constant()
             .expect("checked constant")
     };
+    // The window gains of all horizons stacked, projected together once the pass is done.
+    let m = rec.k().nrows();
+    let mut stacked = Mat::<f64>::zeros(t_max * m, w.len());
     for horizon in 1..=t_max {
         let kappa = rec
             .step(sys, costs, refs)
             .map_err(|source| HorizonError::Window { horizon, source })?;
-        out.k.push(w.canonical(rec.k()));
+        stacked
+            .get_mut((horizon - 1) * m..horizon * m, ..)
+            .copy_from(rec.k());
         out.l.push(rec.l().to_owned());
         out.condition.push(kappa);
     }
+    let canonical = w.canonical(stacked.as_ref());
+    out.k = (0..t_max)
+        .map(|t| canonical.get(t * m..(t + 1) * m, ..).to_owned())
+        .collect();
     Ok(out)
 }
