@@ -144,13 +144,13 @@ pub fn window_gains(
     }
     let w = WindowDynamics::new(pred);
     let inputs: Vec<usize> = costs.players.iter().map(|p| p.inputs).collect();
-    let mut rec = Recursion::new(w.len(), &inputs, pred.p(), max_condition);
     let sys = Dynamics {
         a: w.f.as_ref(),
         b: w.e.as_ref(),
         c: w.g_z.as_ref(),
         d: w.g_u.as_ref(),
     };
+    let mut rec = Recursion::new(sys, &inputs, max_condition);
     let mut out = FirstStageGains {
         k: Vec::with_capacity(t_max),
         l: Vec::with_capacity(t_max),
@@ -167,7 +167,7 @@ pub fn window_gains(
     let mut stacked = Mat::<f64>::zeros(t_max * m, w.len());
     for horizon in 1..=t_max {
         let kappa = rec
-            .step(sys, costs, refs)
+            .step(costs, refs)
             .map_err(|source| HorizonError::Window { horizon, source })?;
         stacked
             .get_mut((horizon - 1) * m..horizon * m, ..)

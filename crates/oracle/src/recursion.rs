@@ -4,7 +4,7 @@ use ddgame_game::{mat_to_rows, Costs, Rows, System};
 use ddgame_pinv::StageInverse;
 use faer::linalg::matmul::matmul;
 use faer::reborrow::*;
-use faer::{Accum, Col, ColRef, Mat, MatRef, Par};
+use faer::{Accum, Col, ColRef, Mat, MatMut, MatRef, Par};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -124,8 +124,10 @@ pub struct Recursion {
 }
 
 impl Recursion {
-    /// Buffers for n states, the players' input sizes and p outputs; P̄ = 0, s̄ = 0, w̄ = 0.
-    pub fn new(n: usize, inputs: &[usize], p: usize, max_condition: f64) -> Recursion {
+    /// The recursion of the system `sys` for the players' input sizes (which sum to the
+    /// columns of B), with its buffers; P̄ = 0, s̄ = 0, w̄ = 0.
+    pub fn new(sys: Dynamics<'_>, inputs: &[usize], max_condition: f64) -> Recursion {
+        let (n, p) = (sys.a.nrows(), sys.c.nrows());
         let m: usize = inputs.iter().sum();
         let np = inputs.len();
         let mut acc = 0;
@@ -149,8 +151,20 @@ impl Recursion {
             wbar: vec![0.0; np],
             k: Mat::zeros(m, n),
             l: Col::zeros(m),
-            ba: Mat::zeros(n, m + n),
-            dc: Mat::zeros(p, m + n),
+            ba: Mat::from_fn(n, m + n, |r, c| {
+                if c < m {
+                    sys.b[(r, c)]
+                } else {
+                    sys.a[(r, c - m)]
+                }
+            }),
+            dc: Mat::from_fn(p, m + n, |r, c| {
+                if c < m {
+                    sys.d[(r, c)]
+                } else {
+                    sys.c[(r, c - m)]
+                }
+            }),
             qdc: Mat::zeros(p, m + n),
             pba: Mat::zeros(n, m + n),
             rows: Mat::zeros(m, m + n),
@@ -184,45 +198,50 @@ impl Recursion {
     /// One backward step with references `l^i = refs(i)`; returns κ₁(H̄).
     pub fn step<'r>(
         &mut self,
-        sys: Dynamics<'_>,
         costs: Costs<'_>,
         refs: impl Fn(usize) -> ColRef<'r, f64>,
     ) -> Result<f64, OracleError> {
         let (n, m, p) = (self.n, self.m, self.p);
-        let par = Par::Seq;
-        self.ba.get_mut(.., ..m).copy_from(sys.b);
-        self.ba.get_mut(.., m..).copy_from(sys.a);
-        self.dc.get_mut(.., ..m).copy_from(sys.d);
-        self.dc.get_mut(.., m..).copy_from(sys.c);
+        // The system, as views of its stacked copies [B A] and [D C].
+        let (ba, dc) = (self.ba.as_ref(), self.dc.as_ref());
+        let sys = Dynamics {
+            a: ba.subcols(m, n),
+            b: ba.subcols(0, m),
+            c: dc.subcols(m, n),
+            d: dc.subcols(0, m),
+        };
         // Stacked first-order conditions: rows_i = D_iᵀ Q^i [D C] + δ_i B_iᵀ P̄^i [B A].
         for (i, pl) in costs.players.iter().enumerate() {
             let (o, mi, delta) = (self.offsets[i], pl.inputs, pl.discount);
             let l = refs(i);
-            matmul(self.qdc.as_mut(), Accum::Replace, &pl.q, &self.dc, 1.0, par);
-            matmul(
+            product(
+                self.qdc.as_mut(),
+                Accum::Replace,
+                pl.q.as_ref(),
+                self.dc.as_ref(),
+                1.0,
+            );
+            product(
                 self.pba.as_mut(),
                 Accum::Replace,
-                &self.pbar[i],
-                &self.ba,
+                self.pbar[i].as_ref(),
+                self.ba.as_ref(),
                 1.0,
-                par,
             );
             let mut rows = self.rows.get_mut(o..o + mi, ..);
-            matmul(
+            product(
                 rows.rb_mut(),
                 Accum::Replace,
                 sys.d.get(.., o..o + mi).transpose(),
-                &self.qdc,
+                self.qdc.as_ref(),
                 1.0,
-                par,
             );
-            matmul(
+            product(
                 rows.rb_mut(),
                 Accum::Add,
                 sys.b.get(.., o..o + mi).transpose(),
-                &self.pba,
+                self.pba.as_ref(),
                 delta,
-                par,
             );
             // ḡ_i = D_iᵀ Q^i l − δ_i B_iᵀ s̄^i.
             for r in 0..mi {
@@ -267,45 +286,45 @@ impl Recursion {
             });
         }
         // K̄ = −H̄^{-1} Ḡ, L̄ = H̄^{-1} ḡ.
-        matmul(
+        product(
             self.k.as_mut(),
             Accum::Replace,
             self.inv.inverse(),
             self.rows.get(.., m..),
             -1.0,
-            par,
         );
-        matmul(
+        product(
             self.l.as_mat_mut(),
             Accum::Replace,
             self.inv.inverse(),
             self.gbar.as_mat(),
             1.0,
-            par,
         );
         // A_cl = A + B K̄, C_cl = C + D K̄, f = B L̄.
         self.cl.copy_from(sys.a);
-        matmul(self.cl.as_mut(), Accum::Add, sys.b, &self.k, 1.0, par);
+        product(self.cl.as_mut(), Accum::Add, sys.b, self.k.as_ref(), 1.0);
         self.ccl.copy_from(sys.c);
-        matmul(self.ccl.as_mut(), Accum::Add, sys.d, &self.k, 1.0, par);
-        matmul(
+        product(self.ccl.as_mut(), Accum::Add, sys.d, self.k.as_ref(), 1.0);
+        product(
             self.f.as_mat_mut(),
             Accum::Replace,
             sys.b,
             self.l.as_mat(),
             1.0,
-            par,
         );
+        // The left factor of every player's P̄ update: [C_cl; K̄; A_cl].
+        self.left.get_mut(..p, ..).copy_from(&self.ccl);
+        self.left.get_mut(p..p + m, ..).copy_from(&self.k);
+        self.left.get_mut(p + m.., ..).copy_from(&self.cl);
         for (i, pl) in costs.players.iter().enumerate() {
             let delta = pl.discount;
             let lref = refs(i);
-            matmul(
+            product(
                 self.e.as_mat_mut(),
                 Accum::Replace,
                 sys.d,
                 self.l.as_mat(),
                 1.0,
-                par,
             );
             for k in 0..p {
                 self.e[k] -= lref[k];
@@ -316,50 +335,42 @@ impl Recursion {
             for (j, rij) in pl.r.iter().enumerate() {
                 let oj = self.offsets[j];
                 let mj = rij.nrows();
-                matmul(
+                product(
                     rk.rb_mut().get_mut(oj..oj + mj, ..),
                     Accum::Replace,
-                    rij,
+                    rij.as_ref(),
                     self.k.get(oj..oj + mj, ..),
                     1.0,
-                    par,
                 );
-                matmul(
+                product(
                     self.tmp_m.get_mut(oj..oj + mj).as_mat_mut(),
                     Accum::Replace,
-                    rij,
+                    rij.as_ref(),
                     self.l.get(oj..oj + mj).as_mat(),
                     1.0,
-                    par,
                 );
             }
-            matmul(
+            product(
                 rest.rb_mut(),
                 Accum::Replace,
-                &self.pbar[i],
-                &self.cl,
+                self.pbar[i].as_ref(),
+                self.cl.as_ref(),
                 delta,
-                par,
             );
-            matmul(
+            product(
                 self.right.get_mut(..p, ..),
                 Accum::Replace,
-                &pl.q,
-                &self.ccl,
+                pl.q.as_ref(),
+                self.ccl.as_ref(),
                 1.0,
-                par,
             );
-            self.left.get_mut(..p, ..).copy_from(&self.ccl);
-            self.left.get_mut(p..p + m, ..).copy_from(&self.k);
-            self.left.get_mut(p + m.., ..).copy_from(&self.cl);
             // w̄ before P̄ and s̄ change: ½eᵀQe + ½L̄ᵀR L̄ + δ(½fᵀP̄f + s̄ᵀf + w̄).
-            matmul(
+            product(
                 self.tmp_n.as_mat_mut(),
                 Accum::Replace,
-                &self.pbar[i],
+                self.pbar[i].as_ref(),
                 self.f.as_mat(),
                 1.0,
-                par,
             );
             let eqe = quad(pl.q.as_ref(), self.e.as_ref());
             let lrl = dot(self.l.as_ref(), self.tmp_m.as_ref());
@@ -371,21 +382,19 @@ impl Recursion {
                 self.tmp_n[k] = delta * (self.tmp_n[k] + self.sbar[i][k]);
             }
             let mut s_new = self.sbar[i].as_mut();
-            matmul(
+            product(
                 s_new.rb_mut().as_mat_mut(),
                 Accum::Replace,
                 self.cl.transpose(),
                 self.tmp_n.as_mat(),
                 1.0,
-                par,
             );
-            matmul(
+            product(
                 self.qe.as_mat_mut(),
                 Accum::Replace,
-                &pl.q,
+                pl.q.as_ref(),
                 self.e.as_mat(),
                 1.0,
-                par,
             );
             for k in 0..n {
                 let mut acc = 0.0;
@@ -398,13 +407,12 @@ impl Recursion {
                 s_new[k] += acc;
             }
             // P̄ ← [C_cl; K̄; A_cl]ᵀ [Q C_cl; R K̄; δ P̄ A_cl], symmetrized.
-            matmul(
+            product(
                 self.new_p.as_mut(),
                 Accum::Replace,
                 self.left.transpose(),
-                &self.right,
+                self.right.as_ref(),
                 1.0,
-                par,
             );
             let pb = &mut self.pbar[i];
             for c in 0..n {
@@ -515,7 +523,7 @@ impl Default for InfiniteOptions {
     }
 }
 
-fn check(sys: Dynamics<'_>, costs: Costs<'_>) -> Result<(usize, usize), OracleError> {
+fn check(sys: Dynamics<'_>, costs: Costs<'_>) -> Result<(), OracleError> {
     let (n, m, p) = (sys.a.nrows(), costs.m(), sys.c.nrows());
     let ok = sys.a.ncols() == n
         && sys.b.shape() == (n, m)
@@ -532,7 +540,7 @@ fn check(sys: Dynamics<'_>, costs: Costs<'_>) -> Result<(usize, usize), OracleEr
             costs.players[0].q.nrows()
         )));
     }
-    Ok((n, p))
+    Ok(())
 }
 
 /// The T-stage known-dynamics equilibrium; costs at `x1` when given.
@@ -543,7 +551,7 @@ pub fn finite_horizon(
     x1: Option<ColRef<'_, f64>>,
     max_condition: f64,
 ) -> Result<KnownFinite, OracleError> {
-    let (n, p) = check(sys, costs)?;
+    check(sys, costs)?;
     for (i, pl) in costs.players.iter().enumerate() {
         if let Some(stages) = pl.reference.stages() {
             if stages < horizon {
@@ -556,10 +564,10 @@ pub fn finite_horizon(
         }
     }
     let inputs: Vec<usize> = costs.players.iter().map(|pl| pl.inputs).collect();
-    let mut rec = Recursion::new(n, &inputs, p, max_condition);
+    let mut rec = Recursion::new(sys, &inputs, max_condition);
     let mut stages = Vec::with_capacity(horizon);
     for t in (1..=horizon).rev() {
-        rec.step(sys, costs, |i| {
+        rec.step(costs, |i| {
             costs.players[i].reference.at(t).expect("checked")
         })
         .map_err(|e| match e {
@@ -599,7 +607,7 @@ pub fn infinite_horizon(
     x1: Option<ColRef<'_, f64>>,
     opts: InfiniteOptions,
 ) -> Result<KnownInfinite, OracleError> {
-    let (n, p) = check(sys, costs)?;
+    check(sys, costs)?;
     if let Some(i) = costs
         .players
         .iter()
@@ -608,24 +616,30 @@ pub fn infinite_horizon(
         return Err(OracleError::VaryingReference(i));
     }
     let inputs: Vec<usize> = costs.players.iter().map(|pl| pl.inputs).collect();
-    let mut rec = Recursion::new(n, &inputs, p, opts.max_condition);
+    let mut rec = Recursion::new(sys, &inputs, opts.max_condition);
     let refs = |i: usize| costs.players[i].reference.constant().expect("checked");
-    rec.step(sys, costs, refs)?;
+    rec.step(costs, refs)?;
     let n_players = inputs.len();
     let mut change = f64::INFINITY;
     let mut dw_prev = vec![f64::NAN; n_players];
+    let mut dw = vec![0.0; n_players];
+    // The previous iterate, in buffers of its own: no allocation per iteration.
+    let (mut k0, mut l0) = (rec.k().to_owned(), rec.l().to_owned());
+    let (mut p0, mut s0, mut w0) = (rec.pbar.clone(), rec.sbar.clone(), rec.wbar.clone());
     for it in 2..=opts.max_iter {
-        let (k0, l0) = (rec.k().to_owned(), rec.l().to_owned());
-        let p0: Vec<Mat<f64>> = rec.pbar.clone();
-        let s0: Vec<Col<f64>> = rec.sbar.clone();
-        let w0 = rec.wbar.clone();
-        rec.step(sys, costs, refs)?;
-        change = rel(&k0, rec.k()).max(rel_col(&l0, rec.l()));
-        let mut dw = vec![0.0; n_players];
+        k0.copy_from(rec.k());
+        l0.copy_from(rec.l());
+        for i in 0..n_players {
+            p0[i].copy_from(&rec.pbar[i]);
+            s0[i].copy_from(&rec.sbar[i]);
+        }
+        w0.copy_from_slice(&rec.wbar);
+        rec.step(costs, refs)?;
+        change = rel(k0.as_ref(), rec.k()).max(rel(l0.as_mat(), rec.l().as_mat()));
         for i in 0..n_players {
             change = change
-                .max(rel(&p0[i], rec.pbar[i].as_ref()))
-                .max(rel_col(&s0[i], rec.sbar[i].as_ref()));
+                .max(rel(p0[i].as_ref(), rec.pbar[i].as_ref()))
+                .max(rel(s0[i].as_mat(), rec.sbar[i].as_mat()));
             dw[i] = rec.wbar[i] - w0[i];
             // With δ_i < 1, w̄ converges; with δ_i = 1 it grows by the stage cost at the rest
             // point each step, so it is that increment that must settle.
@@ -635,7 +649,7 @@ pub fn infinite_horizon(
                 (dw[i] - dw_prev[i]).abs() / dw[i].abs().max(1.0)
             });
         }
-        dw_prev = dw;
+        dw_prev.copy_from_slice(&dw);
         if change <= opts.tol {
             let unbounded: Vec<bool> = (0..n_players)
                 .map(|i| {
@@ -663,12 +677,53 @@ pub fn infinite_horizon(
     })
 }
 
-fn rel(a: &Mat<f64>, b: MatRef<'_, f64>) -> f64 {
-    (a - b).norm_max() / b.norm_max().max(1.0)
+/// Products of at most this many multiply-adds run as plain loops: below it faer's `matmul`
+/// spends more on its set-up (about 0.1 µs a call) than on the arithmetic. The oracle's
+/// products are mostly of this size (n, m, p of a few), the window recursion's in part.
+const SMALL_PRODUCT: usize = 64;
+
+/// dst = alpha·a·b (`Accum::Replace`) or dst += alpha·a·b (`Accum::Add`); each entry a dot
+/// product in order of the inner index for a small product, faer's `matmul` otherwise.
+fn product(
+    mut dst: MatMut<'_, f64>,
+    accum: Accum,
+    a: MatRef<'_, f64>,
+    b: MatRef<'_, f64>,
+    alpha: f64,
+) {
+    let (rows, inner, cols) = (a.nrows(), a.ncols(), b.ncols());
+    if rows * inner * cols > SMALL_PRODUCT {
+        matmul(dst, accum, a, b, alpha, Par::Seq);
+        return;
+    }
+    for j in 0..cols {
+        for i in 0..rows {
+            let mut acc = 0.0;
+            for l in 0..inner {
+                acc += a[(i, l)] * b[(l, j)];
+            }
+            dst[(i, j)] = match accum {
+                Accum::Replace => alpha * acc,
+                Accum::Add => dst[(i, j)] + alpha * acc,
+            };
+        }
+    }
 }
 
-fn rel_col(a: &Col<f64>, b: ColRef<'_, f64>) -> f64 {
-    (a - b).norm_max() / b.norm_max().max(1.0)
+/// max |a − b| / max(max |b|, 1), entry by entry without a temporary; a NaN difference
+/// propagates (no convergence).
+fn rel(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
+    let (mut diff, mut size) = (0.0f64, 0.0f64);
+    for j in 0..b.ncols() {
+        for i in 0..b.nrows() {
+            let d = (a[(i, j)] - b[(i, j)]).abs();
+            if d > diff || d.is_nan() {
+                diff = d;
+            }
+            size = size.max(b[(i, j)].abs());
+        }
+    }
+    diff / size.max(1.0)
 }
 
 fn quad(a: MatRef<'_, f64>, x: ColRef<'_, f64>) -> f64 {
