@@ -84,7 +84,8 @@ impl<'a> From<&'a System> for Dynamics<'a> {
     }
 }
 
-/// The coupled recursion with its buffers: one [`Recursion::step`] goes from stage t + 1 to t.
+/// The coupled recursion of one system (A, B, C, D), kept as [B A] and [D C], with its buffers:
+/// one [`Recursion::step`] goes from stage t + 1 to t.
 ///
 /// Cost per step: N·(2n²(m + n) + 2(p + m + n)n² + O(p(m+n)²)) flops; allocates nothing.
 pub struct Recursion {
