@@ -39,7 +39,8 @@ pub type InputsOutputs = (Mat<f64>, Mat<f64>);
 /// Simulates `steps` steps from the window `z0` with the stacked gains (K, L), all players
 /// together (rows in player order), and returns the costs; with `record`, also the inputs
 /// (steps × m) and outputs (steps × p), cut at the last finite step. Cost: O(steps · d_0 (m + p))
-/// plus one d_0 × d_0 eigenvalue problem.
+/// plus one d_0 × d_0 eigenvalue problem; the loop runs as a batch of [`LANES`] whose other
+/// lanes repeat it, so [`closed_loops`] is the call for several gains.
 pub fn closed_loop(
     w: &WindowDynamics,
     costs: Costs<'_>,
@@ -313,16 +314,11 @@ fn add_chunk_costs(
             }
         }
         if stop_on_overflow {
-            // x·0 is ±0 for a finite x and NaN otherwise; lanes not taking this step add nothing.
+            // Lanes not taking this step add nothing.
             let mut probe = [0.0; LANES];
             for c in &sums.acc {
-                probe = std::array::from_fn(|lane| {
-                    if on[lane] {
-                        probe[lane] + c[lane] * 0.0
-                    } else {
-                        probe[lane]
-                    }
-                });
+                let next = probe_finite(probe, c);
+                probe = std::array::from_fn(|lane| if on[lane] { next[lane] } else { probe[lane] });
             }
             if probe.iter().sum::<f64>() != 0.0 {
                 for lane in 0..LANES {
@@ -336,6 +332,13 @@ fn add_chunk_costs(
         }
     }
     overflowed
+}
+
+/// probe + x·0 lane by lane: x·0 is ±0 for a finite x and NaN otherwise, so a probe summed
+/// over several x stays 0 exactly where all of them are finite.
+#[inline(always)]
+fn probe_finite(probe: Lane, x: &Lane) -> Lane {
+    std::array::from_fn(|lane| probe[lane] + x[lane] * 0.0)
 }
 
 /// s + x·q·y lane by lane, in that order.
@@ -454,10 +457,9 @@ fn simulate_chunk(map: &StepLanes, hist: &mut History, chunk: usize, len: &mut [
     for k in 0..chunk {
         let (past, next) = hist.uy[k * w..(k + t_ini + 1) * w].split_at_mut(t_ini * w);
         map.apply(past, m, next);
-        // x·0 is ±0 for a finite x and NaN otherwise.
         let mut probe = [0.0; LANES];
         for x in next.iter() {
-            probe = std::array::from_fn(|lane| probe[lane] + x[lane] * 0.0);
+            probe = probe_finite(probe, x);
         }
         if probe.iter().sum::<f64>() != 0.0 {
             for (l, pr) in len.iter_mut().zip(probe) {

@@ -132,9 +132,9 @@ pub fn sweep(
     let offsets = costs.input_offsets();
     // In parallel, LANES horizons at a time: their closed loops side by side, and each one's
     // step of the convergence test.
-    let batches: Vec<usize> = (0..opts.t_max).step_by(LANES).collect();
-    let horizons: Vec<HorizonResult> = batches
+    let horizons: Vec<HorizonResult> = (0..opts.t_max)
         .into_par_iter()
+        .step_by(LANES)
         .flat_map_iter(|start| {
             let idxs = start..(start + LANES).min(opts.t_max);
             let batch: Vec<_> = idxs
