@@ -2,9 +2,12 @@
 //!
 //! Both compute the first-stage gains K_1(T), L_1(T) of the T-stage game for T = 1..T_max from
 //! the same predictors; they are exactly equal in exact arithmetic, so the difference is rounding
-//! of two different backward passes: 1e-9 relative to max(1, ‖K‖) leaves ~6 digits of headroom
-//! over ε for the condition numbers up to the solvers' limit (1e12 would eat them all, which is
-//! why cases the solvers refuse are skipped rather than compared).
+//! of two different backward passes. The window recursion runs in the coordinates of the window
+//! z and projects onto B_{T_ini} at the end, so its rounding grows with the condition number
+//! κ_past = σ_1/σ_r of the past block col(U_p, Y_p) (the map from z to the state) and with the
+//! size of the gains: the tolerance is [`GAIN_FACTOR`]·ε·κ_past·max(1, ‖K‖, ‖L‖), relative to
+//! max(1, ‖K‖) and max(1, ‖L‖). Cases the solvers refuse as ill-conditioned are skipped rather
+//! than compared.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -19,8 +22,13 @@ use faer::{Col, Mat};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
 
-/// Gains of the two methods agree to this, relative to max(1, largest entry).
-const GAIN_TOL: f64 = 1e-9;
+/// Gains of the two methods agree to GAIN_FACTOR·ε·κ_past·max(1, ‖K‖, ‖L‖) (entrywise maxima),
+/// relative to max(1, largest entry). Over 20 000 random shapes (about 90 000 horizons) the
+/// largest ratio of difference to ε·κ_past·max(1, ‖K‖, ‖L‖) was 139, so this leaves a factor 14.
+/// A fixed 1e-9 does not scale: with κ_past ≈ 4·10⁴ and ‖K‖ ≈ 500, the two differ by 2·10⁻⁸
+/// relative, while on the paper's data (κ_past ≈ 17) they agree to 7e-15 (tests/paper.rs holds them
+/// to 1e-9).
+const GAIN_FACTOR: f64 = 2000.0;
 /// Closed-loop costs of stable horizons agree to this, relative to max(1, |J|): J is a smooth
 /// function of (K, L), so a 1e-9 change of the gains moves it by ~1e-9 times the loop's
 /// sensitivity 1/(1 − ρ); 1e-6 allows ρ up to ~0.999.
@@ -66,50 +74,61 @@ fn runner() -> TestRunner {
     })
 }
 
+/// Compares the two methods' gains on one random game; returns the largest difference in units
+/// of ε·κ_past·max(1, ‖K‖, ‖L‖), or rejects the case when a solver refuses it.
+fn compare_gains(shape: &GameShape, skipped: &AtomicUsize) -> Result<f64, TestCaseError> {
+    let rg = random_game(shape);
+    let (game, t_max) = (&rg.game, rg.horizon);
+    let pred = predictors(game, t_max)?;
+    let w = window_gains(&pred, game.costs(), t_max, 1e12);
+    let b = backward_gains(&pred, game.costs(), t_max, SolverSettings::default(), None);
+    let (w, b) = match (w, b) {
+        (Ok(w), Ok(b)) => (w, b),
+        (w, b) => {
+            skipped.fetch_add(1, Ordering::Relaxed);
+            return Err(TestCaseError::reject(format!(
+                "ill-conditioned: window {:?}, backward {:?}",
+                w.err(),
+                b.err()
+            )));
+        }
+    };
+    prop_assert_eq!(w.k.len(), t_max);
+    prop_assert_eq!(b.k.len(), t_max);
+    let past = &pred.info().past_rank;
+    let kappa_past = past.sigma_max / past.sigma_last_kept.expect("rich data: rank ≥ 1");
+    let mut worst: f64 = 0.0;
+    for t in 0..t_max {
+        prop_assert_eq!(w.k[t].shape(), (game.m(), pred.window_len()));
+        let dk = max_abs(&(&w.k[t] - &b.k[t])) / max_abs(&b.k[t]).max(1.0);
+        let dl = max_abs_col(&(&w.l[t] - &b.l[t])) / max_abs_col(&b.l[t]).max(1.0);
+        let unit = f64::EPSILON * kappa_past * max_abs(&b.k[t]).max(max_abs_col(&b.l[t])).max(1.0);
+        worst = worst.max(dk.max(dl) / unit);
+        prop_assert!(
+            dk <= GAIN_FACTOR * unit && dl <= GAIN_FACTOR * unit,
+            "T = {}: relative |ΔK| = {dk:.3e}, |ΔL| = {dl:.3e} > {:.3e} (κ_past {kappa_past:.2e}, κ window {:.2e}, backward {:.2e}); seed {}",
+            t + 1,
+            GAIN_FACTOR * unit,
+            w.condition[t],
+            b.condition[t],
+            shape.seed
+        );
+    }
+    Ok(worst)
+}
+
 #[test]
 fn window_gains_equal_backward_gains_for_every_horizon() {
     let skipped = AtomicUsize::new(0);
     let worst = std::sync::Mutex::new(0.0_f64);
     let result = runner().run(&constant_shapes(), |shape| {
-        let rg = random_game(&shape);
-        let (game, t_max) = (&rg.game, rg.horizon);
-        let pred = predictors(game, t_max)?;
-        let w = window_gains(&pred, game.costs(), t_max, 1e12);
-        let b = backward_gains(&pred, game.costs(), t_max, SolverSettings::default(), None);
-        let (w, b) = match (w, b) {
-            (Ok(w), Ok(b)) => (w, b),
-            (w, b) => {
-                skipped.fetch_add(1, Ordering::Relaxed);
-                return Err(TestCaseError::reject(format!(
-                    "ill-conditioned: window {:?}, backward {:?}",
-                    w.err(),
-                    b.err()
-                )));
-            }
-        };
-        prop_assert_eq!(w.k.len(), t_max);
-        prop_assert_eq!(b.k.len(), t_max);
-        for t in 0..t_max {
-            prop_assert_eq!(w.k[t].shape(), (game.m(), pred.window_len()));
-            let dk = max_abs(&(&w.k[t] - &b.k[t])) / max_abs(&b.k[t]).max(1.0);
-            let dl = max_abs_col(&(&w.l[t] - &b.l[t])) / max_abs_col(&b.l[t]).max(1.0);
-            {
-                let mut g = worst.lock().unwrap();
-                *g = g.max(dk).max(dl);
-            }
-            prop_assert!(
-                dk <= GAIN_TOL && dl <= GAIN_TOL,
-                "T = {}: relative |ΔK| = {dk:.3e}, |ΔL| = {dl:.3e} (κ window {:.2e}, backward {:.2e}); seed {}",
-                t + 1,
-                w.condition[t],
-                b.condition[t],
-                shape.seed
-            );
-        }
+        let ratio = compare_gains(&shape, &skipped)?;
+        let mut g = worst.lock().unwrap();
+        *g = g.max(ratio);
         Ok(())
     });
     eprintln!(
-        "window = backward: {} cases, {} skipped as ill-conditioned, largest relative difference {:.3e}",
+        "window = backward: {} cases, {} skipped as ill-conditioned, largest difference {:.1} ε·κ_past·max(1, ‖K‖, ‖L‖) (limit {GAIN_FACTOR})",
         CASES,
         skipped.load(Ordering::Relaxed),
         *worst.lock().unwrap()
@@ -121,6 +140,28 @@ fn window_gains_equal_backward_gains_for_every_horizon() {
     if let Err(e) = result {
         panic!("{e}");
     }
+}
+
+/// A game whose past block has κ_past ≈ 4700 and gains of size ≈ 130: the methods differ by
+/// 1.0e-9 relative at T = 3, beyond a fixed 1e-9 and within the scaled tolerance (7.4 units).
+#[test]
+fn ill_conditioned_past_block_stays_within_the_scaled_tolerance() {
+    let shape = GameShape {
+        inputs: vec![2, 3, 3],
+        outputs: 3,
+        states: 3,
+        horizon: 3,
+        extra_t_ini: 0,
+        trajectories: 1,
+        varying_reference: false,
+        unit_discount: true,
+        seed: 18058203510809402853,
+    };
+    let ratio = compare_gains(&shape, &AtomicUsize::new(0)).expect("within tolerance");
+    assert!(
+        ratio > 1.0,
+        "the case is no longer ill-conditioned: {ratio:.2} units"
+    );
 }
 
 #[test]
