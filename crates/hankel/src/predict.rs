@@ -185,29 +185,19 @@ impl Predictors {
             rank: r0 + tm_max + extra,
         };
 
-        // G_t = [(Y_a − X_t C_t) Σ^{-1} Uᵀ, X_t], X_t = Y_b L_t^{-1}.
+        // G_t = [(Y_a − X_t C_t) Σ^{-1} Uᵀ, X_t], X_t = Y_b L_t^{-1}, a group of stages at a time.
         let mut g = Vec::with_capacity(t_max);
-        for t in 1..=t_max {
-            let tm = t * m;
-            let rows = tm_max + (t - 1) * p..tm_max + t * p;
-            let l_t = lower.get(..tm, ..tm);
-            let mut xt = lower.get(rows.clone(), ..tm).transpose().to_owned();
-            faer::linalg::triangular_solve::solve_upper_triangular_in_place(
-                l_t.transpose(),
-                xt.as_mut(),
-                Par::Seq,
-            );
-            let x = xt.transpose();
-            let mut a = c1.get(rows, ..) - x * c1.get(..tm, ..);
-            for (j, &sj) in sigma.iter().enumerate() {
-                let inv = 1.0 / sj;
-                a.col_mut(j).iter_mut().for_each(|v| *v *= inv);
-            }
-            // Kept as G_tᵀ: the backward pass reads G_t by rows of length d_t (see `g`).
-            let mut gt = Mat::<f64>::zeros(r0_rows + tm, p);
-            gt.get_mut(..r0_rows, ..).copy_from(&basis * a.transpose());
-            gt.get_mut(r0_rows.., ..).copy_from(&xt);
-            g.push(gt);
+        for group in 0..STAGE_GROUPS.min(t_max) {
+            let first = group * t_max / STAGE_GROUPS.min(t_max) + 1;
+            let last = (group + 1) * t_max / STAGE_GROUPS.min(t_max);
+            g.extend(predictor_group(
+                &lower,
+                &c1,
+                &basis,
+                sigma,
+                (m, p, tm_max),
+                first..=last,
+            ));
         }
         Ok(Predictors {
             t_ini,
@@ -311,6 +301,64 @@ impl Predictors {
             consistent: residual <= tolerance,
         }
     }
+}
+
+/// Stages per call of [`predictor_group`]. Each group solves against the leading block of L that
+/// its last stage needs, so eight equal groups do Σg²/8³ = 0.40 of the flops of one solve of all
+/// stages against the whole of L; one stage at a time does 1/3, but with only p right-hand sides
+/// per solve and a product per stage. Measured on the paper's data (`benches/ab.sh`,
+/// predictors-500-100): 8 and 16 groups alike, 0.83–0.85× of one stage at a time; 4 groups
+/// were slower than either.
+const STAGE_GROUPS: usize = 8;
+
+/// G_tᵀ for the stages `stages` = s..=e, from the lower triangle of the future rows, C1, U and Σ
+/// of the past block (see [`Predictors::new`]).
+///
+/// X_t = Y_b L_t^{-1} with L_t the leading tm × tm block of L, so [Y_b, 0] L_e^{-1} =
+/// [Y_b L_t^{-1}, 0]: the stages' rows, zero-padded to e·m columns, take one triangular solve
+/// with (e − s + 1)·p right-hand sides, and the padding stays exactly zero. Y_a − X C and the
+/// rotation back by U are then one product each. Cost: (em)²(e − s + 1)p + O(em·r·(e − s + 1)p)
+/// flops; allocates the stacked X_tᵀ, the products and the G_tᵀ.
+fn predictor_group(
+    lower: &Mat<f64>,
+    c1: &Mat<f64>,
+    basis: &Mat<f64>,
+    sigma: &[f64],
+    (m, p, tm_max): (usize, usize, usize),
+    stages: std::ops::RangeInclusive<usize>,
+) -> Vec<Mat<f64>> {
+    let (s, e) = (*stages.start(), *stages.end());
+    let (tm_e, width) = (e * m, (e + 1 - s) * p);
+    let out_rows = tm_max + (s - 1) * p..tm_max + e * p;
+    let mut xt = Mat::<f64>::zeros(tm_e, width);
+    for t in stages.clone() {
+        let (tm, row) = (t * m, tm_max + (t - 1) * p);
+        xt.get_mut(..tm, (t - s) * p..(t + 1 - s) * p)
+            .copy_from(lower.get(row..row + p, ..tm).transpose());
+    }
+    faer::linalg::triangular_solve::solve_upper_triangular_in_place(
+        lower.get(..tm_e, ..tm_e).transpose(),
+        xt.as_mut(),
+        Par::Seq,
+    );
+    let mut a = c1.get(out_rows, ..) - xt.transpose() * c1.get(..tm_e, ..);
+    for (j, &sj) in sigma.iter().enumerate() {
+        let inv = 1.0 / sj;
+        a.col_mut(j).iter_mut().for_each(|v| *v *= inv);
+    }
+    let past_part = basis * a.transpose();
+    let r0_rows = basis.nrows();
+    // Kept as G_tᵀ: the backward pass reads G_t by rows of length d_t (see `Predictors::g`).
+    stages
+        .map(|t| {
+            let (tm, cols) = (t * m, (t - s) * p..(t + 1 - s) * p);
+            let mut gt = Mat::<f64>::zeros(r0_rows + tm, p);
+            gt.get_mut(..r0_rows, ..)
+                .copy_from(past_part.get(.., cols.clone()));
+            gt.get_mut(r0_rows.., ..).copy_from(xt.get(..tm, cols));
+            gt
+        })
+        .collect()
 }
 
 /// Z = Rᵀ from a thin QR of the depth-L data matrix Xᵀ (columns × rows): X = Z Qᵀ; and the

@@ -72,7 +72,7 @@ fn data_condition(data: &[Trajectory], sys: &System, t_ini: usize, t_max: usize)
     kappa
 }
 
-/// Builds a case: n 1–6, m 1–3, p 1–4, 1–3 trajectories of random lengths, T_max 1–5,
+/// Builds a case: n 1–6, m 1–3, p 1–4, 1–3 trajectories of random lengths, T_max 1–20,
 /// T_ini = lag + extra; rejects ill-conditioned systems.
 #[allow(clippy::too_many_arguments)]
 fn make_case(
@@ -130,7 +130,8 @@ fn case_strategy(
         1usize..=3,
         1usize..=4,
         1usize..=3,
-        1usize..=5,
+        // Beyond 8 the predictors solve several stages per group (`STAGE_GROUPS`).
+        1usize..=20,
         0usize..=1,
         0usize..=10,
         any::<u64>(),
