@@ -397,9 +397,13 @@ impl Solver {
 }
 
 /// One stage of the recursion on the solver's buffers; returns κ₁(H̃_t). `last` marks t = T (P, S,
-/// w at T+1 are 0). Compiled for AVX-512, AVX2 and the baseline, the best chosen at run time:
-/// the O(d) column loops of a stage run on the widest vectors the CPU has. Rust never fuses or
-/// reorders floating-point operations, so every version gives the same bits.
+/// w at T+1 are 0). Compiled for AVX-512, AVX2 and the baseline, the best chosen at run time, so
+/// that the O(d) column loops of a stage run on wide vectors. `multiversion` builds its AVX-512
+/// version for Ice Lake's set (VBMI, IFMA, GFNI, …) unless compiled with
+/// `--cfg multiversion_allow_slow_avx512`; on CPUs with AVX-512 F/CD/BW/DQ/VL only, such as the
+/// benchmark machine's Xeon, the AVX2 version runs (forced to AVX-512 there: backward sweeps
+/// 0.96–0.98×). Rust never fuses or reorders floating-point operations, so every version gives
+/// the same bits.
 #[multiversion(targets("x86_64+avx512f+avx512vl+avx2+fma", "x86_64+avx2+fma"))]
 fn run_stage(
     solver: &mut Solver,
