@@ -33,8 +33,10 @@ bench *ARGS:
     cargo bench -p ddgame-benches {{ARGS}}
 
 # Run the whole benchmark suite, the target ratios, the numpy comparison and the memory
-# measurements, and rewrite docs/benchmarks.md with the numbers.
+# measurements, and rewrite docs/benchmarks.md with the numbers. The numpy baseline needs
+# numpy: installed from PyPI when missing, so that a fresh machine does not skip the comparison.
 bench-report *ARGS:
+    python3 -c "import numpy" 2>/dev/null || python3 -m pip install --quiet numpy
     python3 benches/report.py {{ARGS}}
 
 # Run every fuzz target for SECONDS each (nightly toolchain and cargo-fuzz).
