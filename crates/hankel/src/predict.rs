@@ -187,9 +187,10 @@ impl Predictors {
 
         // G_t = [(Y_a − X_t C_t) Σ^{-1} Uᵀ, X_t], X_t = Y_b L_t^{-1}, a group of stages at a time.
         let mut g = Vec::with_capacity(t_max);
-        for group in 0..STAGE_GROUPS.min(t_max) {
-            let first = group * t_max / STAGE_GROUPS.min(t_max) + 1;
-            let last = (group + 1) * t_max / STAGE_GROUPS.min(t_max);
+        let groups = STAGE_GROUPS.min(t_max);
+        for group in 0..groups {
+            let first = group * t_max / groups + 1;
+            let last = (group + 1) * t_max / groups;
             g.extend(predictor_group(
                 &lower,
                 &c1,

@@ -74,6 +74,25 @@ fn runner() -> TestRunner {
     })
 }
 
+/// Both methods' results, or the case rejected and counted as skipped when either refused it.
+fn both_or_skip<W, B, E: std::fmt::Debug>(
+    window: Result<W, E>,
+    backward: Result<B, E>,
+    skipped: &AtomicUsize,
+) -> Result<(W, B), TestCaseError> {
+    match (window, backward) {
+        (Ok(w), Ok(b)) => Ok((w, b)),
+        (w, b) => {
+            skipped.fetch_add(1, Ordering::Relaxed);
+            Err(TestCaseError::reject(format!(
+                "ill-conditioned: window {:?}, backward {:?}",
+                w.err(),
+                b.err()
+            )))
+        }
+    }
+}
+
 /// Compares the two methods' gains on one random game; returns the largest difference in units
 /// of ε·κ_past·max(1, ‖K‖, ‖L‖), or rejects the case when a solver refuses it.
 fn compare_gains(shape: &GameShape, skipped: &AtomicUsize) -> Result<f64, TestCaseError> {
@@ -82,17 +101,7 @@ fn compare_gains(shape: &GameShape, skipped: &AtomicUsize) -> Result<f64, TestCa
     let pred = predictors(game, t_max)?;
     let w = window_gains(&pred, game.costs(), t_max, 1e12);
     let b = backward_gains(&pred, game.costs(), t_max, SolverSettings::default(), None);
-    let (w, b) = match (w, b) {
-        (Ok(w), Ok(b)) => (w, b),
-        (w, b) => {
-            skipped.fetch_add(1, Ordering::Relaxed);
-            return Err(TestCaseError::reject(format!(
-                "ill-conditioned: window {:?}, backward {:?}",
-                w.err(),
-                b.err()
-            )));
-        }
-    };
+    let (w, b) = both_or_skip(w, b, skipped)?;
     prop_assert_eq!(w.k.len(), t_max);
     prop_assert_eq!(b.k.len(), t_max);
     let past = &pred.info().past_rank;
@@ -100,9 +109,10 @@ fn compare_gains(shape: &GameShape, skipped: &AtomicUsize) -> Result<f64, TestCa
     let mut worst: f64 = 0.0;
     for t in 0..t_max {
         prop_assert_eq!(w.k[t].shape(), (game.m(), pred.window_len()));
-        let dk = max_abs(&(&w.k[t] - &b.k[t])) / max_abs(&b.k[t]).max(1.0);
-        let dl = max_abs_col(&(&w.l[t] - &b.l[t])) / max_abs_col(&b.l[t]).max(1.0);
-        let unit = f64::EPSILON * kappa_past * max_abs(&b.k[t]).max(max_abs_col(&b.l[t])).max(1.0);
+        let (size_k, size_l) = (max_abs(&b.k[t]), max_abs_col(&b.l[t]));
+        let dk = max_abs(&(&w.k[t] - &b.k[t])) / size_k.max(1.0);
+        let dl = max_abs_col(&(&w.l[t] - &b.l[t])) / size_l.max(1.0);
+        let unit = f64::EPSILON * kappa_past * size_k.max(size_l).max(1.0);
         worst = worst.max(dk.max(dl) / unit);
         prop_assert!(
             dk <= GAIN_FACTOR * unit && dl <= GAIN_FACTOR * unit,
@@ -188,17 +198,7 @@ fn sweep_by_window_and_by_backward_agree() {
             },
             None,
         );
-        let (sw, sb) = match (sw, sb) {
-            (Ok(a), Ok(b)) => (a, b),
-            (a, b) => {
-                skipped.fetch_add(1, Ordering::Relaxed);
-                return Err(TestCaseError::reject(format!(
-                    "ill-conditioned: window {:?}, backward {:?}",
-                    a.err(),
-                    b.err()
-                )));
-            }
-        };
+        let (sw, sb) = both_or_skip(sw, sb, &skipped)?;
         prop_assert_eq!(sw.method, Method::Window);
         prop_assert_eq!(sb.method, Method::Backward);
         prop_assert_eq!(sw.horizons.len(), t_max);

@@ -152,8 +152,8 @@ impl Recursion {
             wbar: vec![0.0; np],
             k: Mat::zeros(m, n),
             l: Col::zeros(m),
-            ba: side_by_side(sys.b, sys.a),
-            dc: side_by_side(sys.d, sys.c),
+            ba: faer::concat![[sys.b, sys.a]],
+            dc: faer::concat![[sys.d, sys.c]],
             qdc: Mat::zeros(p, m + n),
             pba: Mat::zeros(n, m + n),
             rows: Mat::zeros(m, m + n),
@@ -664,14 +664,6 @@ pub fn infinite_horizon(
         change,
         tol: opts.tol,
     })
-}
-
-/// [x y]: two matrices with the same rows, side by side.
-fn side_by_side(x: MatRef<'_, f64>, y: MatRef<'_, f64>) -> Mat<f64> {
-    let mut xy = Mat::zeros(x.nrows(), x.ncols() + y.ncols());
-    xy.get_mut(.., ..x.ncols()).copy_from(x);
-    xy.get_mut(.., x.ncols()..).copy_from(y);
-    xy
 }
 
 /// Products of at most this many multiply-adds run as plain loops: below it faer's `matmul`
