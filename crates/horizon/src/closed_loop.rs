@@ -454,6 +454,7 @@ impl StepLanes {
 /// and the baseline (the same bits in each). Not for AVX-512: the eight lanes would fill one
 /// vector, one chain of dependent sums instead of two; forced to AVX-512 on the benchmark
 /// machine, closed-loop-1000 ran 1.20× slower.
+#[multiversion(targets("x86_64+avx2+fma"))]
 fn simulate_chunk(map: &StepLanes, hist: &mut History, chunk: usize, len: &mut [usize; LANES]) {
     let (t_ini, m, w) = (hist.t_ini, hist.m, map.width);
     for k in 0..chunk {
