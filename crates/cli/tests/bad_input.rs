@@ -154,6 +154,24 @@ const CASES: &[Case] = &[
         stderr: &["t_ini", "invalid type: string \"2\""],
     },
     Case {
+        name: "string inside an inline data matrix",
+        args: |d| edited(d, &["check"], |v| v["data"][0]["u"][3][1] = json!("x")),
+        status: 2,
+        stderr: &[
+            "data[0].u[3][1]",
+            "invalid type: string \"x\", expected f64",
+        ],
+    },
+    Case {
+        name: "number for a data matrix",
+        args: |d| edited(d, &["check"], |v| v["data"][0]["y"] = json!(5)),
+        status: 2,
+        stderr: &[
+            "data[0].y",
+            "expected a list of rows of numbers, or the name of a CSV",
+        ],
+    },
+    Case {
         name: "t_ini = 0",
         args: |d| edited(d, &["check"], |v| v["t_ini"] = json!(0)),
         status: 2,

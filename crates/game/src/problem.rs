@@ -58,13 +58,39 @@ pub enum ReferenceSpec {
 }
 
 /// A matrix given inline (a list of rows) or as the name of a CSV or `.npy` file.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize)]
 #[serde(untagged)]
 pub enum MatrixSpec {
     /// A list of rows.
     Inline(Rows),
     /// A CSV/text or `.npy` file, relative to the problem file.
     File(String),
+}
+
+/// By hand rather than `untagged`: serde's untagged enums first buffer the whole value, here
+/// every number of an inline data matrix, in a tree of `Content` nodes and then try each
+/// variant on it, which made the paper's problem file take 1.5 times as long to parse.
+impl<'de> Deserialize<'de> for MatrixSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(de: D) -> Result<MatrixSpec, D::Error> {
+        struct Spec;
+        impl<'de> serde::de::Visitor<'de> for Spec {
+            type Value = MatrixSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a list of rows of numbers, or the name of a CSV or .npy file")
+            }
+            fn visit_str<E: serde::de::Error>(self, name: &str) -> Result<MatrixSpec, E> {
+                Ok(MatrixSpec::File(name.to_owned()))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                rows: A,
+            ) -> Result<MatrixSpec, A::Error> {
+                Rows::deserialize(serde::de::value::SeqAccessDeserializer::new(rows))
+                    .map(MatrixSpec::Inline)
+            }
+        }
+        de.deserialize_any(Spec)
+    }
 }
 
 /// A column selection in a data file: a half-open 0-based range `[start, end]`, or header names.
