@@ -305,6 +305,7 @@ impl Recursion {
         self.left.get_mut(..p, ..).copy_from(&self.ccl);
         self.left.get_mut(p..p + m, ..).copy_from(&self.k);
         self.left.get_mut(p + m.., ..).copy_from(&self.cl);
+        let mut probe = 0.0f64;
         for (i, pl) in costs.players.iter().enumerate() {
             let delta = pl.discount;
             let lref = refs(i);
@@ -403,17 +404,20 @@ impl Recursion {
                 self.right.as_ref(),
                 1.0,
             );
+            // Each pair once (a + b and b + a are the same number); x·0 is 0 exactly where x
+            // is finite, so `probe` stays 0 while P̄ does.
             let pb = &mut self.pbar[i];
             for c in 0..n {
-                for r in 0..n {
-                    pb[(r, c)] = 0.5 * (self.new_p[(r, c)] + self.new_p[(c, r)]);
+                for r in 0..=c {
+                    let v = 0.5 * (self.new_p[(r, c)] + self.new_p[(c, r)]);
+                    pb[(r, c)] = v;
+                    pb[(c, r)] = v;
+                    probe += v * 0.0;
                 }
             }
         }
         self.steps += 1;
-        if !self.pbar.iter().all(|p| p.norm_max().is_finite())
-            || !self.wbar.iter().all(|w| w.is_finite())
-        {
+        if probe != 0.0 || !self.wbar.iter().all(|w| w.is_finite()) {
             return Err(OracleError::Diverged(self.steps));
         }
         Ok(kappa)

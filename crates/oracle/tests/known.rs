@@ -7,6 +7,8 @@
 //!   `VaryingReference(i)` for a per-stage reference (which `finite_horizon` accepts).
 //! * A scalar game whose player 1 has a concave stage problem (checked by hand and by direct
 //!   simulation) gets `NotConvex`, not a stationary point passed off as an equilibrium.
+//! * A scalar game whose P̄ leaves the floating-point range at the third step gets
+//!   `Diverged(3)` in both horizons.
 //!
 //! Tolerance of the cost comparison: the value recursion evaluates exactly the closed loop of
 //! the gains it computed (P̄^i_t = C_clᵀQ^iC_cl + K̄ᵀR^iK̄ + δ_iA_clᵀP̄^i_{t+1}A_cl, and s̄, w̄
@@ -212,5 +214,37 @@ fn a_concave_own_problem_is_reported_as_not_convex() {
     match infinite_horizon(dyns, costs, None, InfiniteOptions::default()) {
         Err(OracleError::NotConvex { player, .. }) => assert_eq!(player, 0),
         other => panic!("expected NotConvex, got {other:?}"),
+    }
+}
+
+#[test]
+/// x⁺ = 10¹⁰⁰ x with inputs that have no effect: P̄ grows by 10²⁰⁰ a step (1, 1 + 10²⁰⁰, then
+/// past the largest f64) and the recursion stops at that third step with `Diverged`, in both
+/// the finite and the infinite horizon, instead of carrying inf or NaN on.
+fn a_value_that_leaves_the_floating_point_range_is_reported_as_diverged() {
+    let sys = System {
+        a: mat(&[&[1e100]]),
+        b: mat(&[&[0.0]]),
+        c: mat(&[&[1.0]]),
+        d: mat(&[&[0.0]]),
+        x1: Some(col(&[1.0])),
+    };
+    let players = vec![Player {
+        name: String::new(),
+        inputs: 1,
+        q: mat(&[&[1.0]]),
+        r: vec![mat(&[&[1.0]])],
+        discount: 1.0,
+        reference: Reference::Constant(Col::zeros(1)),
+    }];
+    let costs = Costs { players: &players };
+    let dyns = Dynamics::from(&sys);
+    match finite_horizon(dyns, costs, 5, None, 1e12) {
+        Err(OracleError::Diverged(step)) => assert_eq!(step, 3),
+        other => panic!("finite horizon: expected Diverged, got {other:?}"),
+    }
+    match infinite_horizon(dyns, costs, None, InfiniteOptions::default()) {
+        Err(OracleError::Diverged(step)) => assert_eq!(step, 3),
+        other => panic!("infinite horizon: expected Diverged, got {other:?}"),
     }
 }
