@@ -151,18 +151,25 @@ fn concave_game() -> (System, Vec<Player>) {
         d: mat(&[&[0.1, 1.0]]),
         x1: Some(col(&[1.0])),
     };
-    let player = |q: f64, r: [f64; 2]| Player {
+    (
+        sys,
+        vec![
+            scalar_player(1.0, &[1.0, -5.0]),
+            scalar_player(10.0, &[0.0, 1.0]),
+        ],
+    )
+}
+
+/// A player of a scalar game: one input, output weight q, R^{ij} = r[j], δ = 1, zero reference.
+fn scalar_player(q: f64, r: &[f64]) -> Player {
+    Player {
         name: String::new(),
         inputs: 1,
         q: mat(&[&[q]]),
-        r: vec![mat(&[&[r[0]]]), mat(&[&[r[1]]])],
+        r: r.iter().map(|&rij| mat(&[&[rij]])).collect(),
         discount: 1.0,
         reference: Reference::Constant(Col::zeros(1)),
-    };
-    (
-        sys,
-        vec![player(1.0, [1.0, -5.0]), player(10.0, [0.0, 1.0])],
-    )
+    }
 }
 
 #[test]
@@ -229,14 +236,7 @@ fn a_value_that_leaves_the_floating_point_range_is_reported_as_diverged() {
         d: mat(&[&[0.0]]),
         x1: Some(col(&[1.0])),
     };
-    let players = vec![Player {
-        name: String::new(),
-        inputs: 1,
-        q: mat(&[&[1.0]]),
-        r: vec![mat(&[&[1.0]])],
-        discount: 1.0,
-        reference: Reference::Constant(Col::zeros(1)),
-    }];
+    let players = vec![scalar_player(1.0, &[1.0])];
     let costs = Costs { players: &players };
     let dyns = Dynamics::from(&sys);
     match finite_horizon(dyns, costs, 5, None, 1e12) {
