@@ -38,11 +38,11 @@ mod common;
 
 use common::{closed_loop, data_condition, deviation_response, solve, Deviation, EPS, MAX_GAIN};
 use ddgame_backward::{BackwardError, Dims, Solver, SolverSettings};
-use ddgame_game::{uniform_inputs, Game, InitialWindow, Player, Reference, System, Trajectory};
+use ddgame_game::{uniform_inputs, Game, InitialWindow, System, Trajectory};
 use ddgame_hankel::{predictors_for_horizon, RankOptions};
 use ddgame_testkit::checks::{direct_costs, run_counted, Case, DirectCost};
 use ddgame_testkit::sysdata::{random_col, rng};
-use ddgame_testkit::{col, game_shapes, mat, random_game};
+use ddgame_testkit::{col, game_shapes, mat, random_game, scalar_player};
 use faer::{Col, MatRef};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -272,17 +272,12 @@ fn a_stage_problem_concave_in_the_own_input_is_refused() {
     let u_ini = mat(&[&[0.2, -0.4]]);
     let (y_ini, x1) = sys.simulate(col(&[1.0]).as_ref(), u_ini.as_ref());
     sys.x1 = Some(x1);
-    let player = |q: f64, r: [f64; 2], name: &str| Player {
-        name: name.into(),
-        inputs: 1,
-        q: mat(&[&[q]]),
-        r: vec![mat(&[&[r[0]]]), mat(&[&[r[1]]])],
-        discount: 1.0,
-        reference: Reference::Constant(Col::zeros(1)),
-    };
     let game = Game::new(
         1,
-        vec![player(q1, [r11, r12], "1"), player(q2, [0.0, r22], "2")],
+        vec![
+            scalar_player("1", q1, &[r11, r12]),
+            scalar_player("2", q2, &[0.0, r22]),
+        ],
         vec![Trajectory { u, y }],
         InitialWindow { u: u_ini, y: y_ini },
         Some(sys),

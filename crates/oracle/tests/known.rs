@@ -19,7 +19,9 @@
 use ddgame_game::{mat_from_rows, Costs, Player, Reference, System};
 use ddgame_oracle::{finite_horizon, infinite_horizon, Dynamics, InfiniteOptions, OracleError};
 use ddgame_testkit::checks::{direct_costs, run_counted, Case};
-use ddgame_testkit::{col, game_shapes, mat, paper_players, paper_system, random_game};
+use ddgame_testkit::{
+    col, game_shapes, mat, paper_players, paper_system, random_game, scalar_player,
+};
 use faer::{Col, Mat};
 use proptest::prelude::*;
 
@@ -154,22 +156,10 @@ fn concave_game() -> (System, Vec<Player>) {
     (
         sys,
         vec![
-            scalar_player(1.0, &[1.0, -5.0]),
-            scalar_player(10.0, &[0.0, 1.0]),
+            scalar_player("", 1.0, &[1.0, -5.0]),
+            scalar_player("", 10.0, &[0.0, 1.0]),
         ],
     )
-}
-
-/// A player of a scalar game: one input, output weight q, R^{ij} = r[j], δ = 1, zero reference.
-fn scalar_player(q: f64, r: &[f64]) -> Player {
-    Player {
-        name: String::new(),
-        inputs: 1,
-        q: mat(&[&[q]]),
-        r: r.iter().map(|&rij| mat(&[&[rij]])).collect(),
-        discount: 1.0,
-        reference: Reference::Constant(Col::zeros(1)),
-    }
 }
 
 #[test]
@@ -236,7 +226,7 @@ fn a_value_that_leaves_the_floating_point_range_is_reported_as_diverged() {
         d: mat(&[&[0.0]]),
         x1: Some(col(&[1.0])),
     };
-    let players = vec![scalar_player(1.0, &[1.0])];
+    let players = vec![scalar_player("", 1.0, &[1.0])];
     let costs = Costs { players: &players };
     let dyns = Dynamics::from(&sys);
     match finite_horizon(dyns, costs, 5, None, 1e12) {

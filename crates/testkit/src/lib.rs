@@ -82,6 +82,19 @@ pub fn col(v: &[f64]) -> Col<f64> {
     Col::from_fn(v.len(), |i| v[i])
 }
 
+/// A player of a game with one output: one input, output weight q, R^{ij} = r[j], δ = 1, zero
+/// reference.
+pub fn scalar_player(name: &str, q: f64, r: &[f64]) -> Player {
+    Player {
+        name: name.into(),
+        inputs: 1,
+        q: mat(&[&[q]]),
+        r: r.iter().map(|&rij| mat(&[&[rij]])).collect(),
+        discount: 1.0,
+        reference: Reference::Constant(Col::zeros(1)),
+    }
+}
+
 /// Observability index of (A, C): the smallest l with rank col(C, CA, …, CA^{l−1}) = n.
 pub fn lag(sys: &System) -> usize {
     let n = sys.n();
