@@ -6,10 +6,10 @@ use std::sync::Mutex;
 use ddgame_backward::{Dims, Solver, SolverSettings};
 use ddgame_game::Costs;
 use ddgame_hankel::Predictors;
-use ddgame_oracle::{Dynamics, Recursion};
 use faer::{Col, Mat};
 
 use crate::window::WindowDynamics;
+use crate::window_recursion::WindowRecursion;
 use crate::HorizonError;
 
 /// First-stage gains of the T-stage games, T = 1..T_max (index T − 1).
@@ -128,10 +128,11 @@ pub fn backward_gains(
 /// All first-stage gains in one backward pass of the window recursion (design notes §4).
 ///
 /// Step T of the coupled recursion on (F, E, G_z, G_u) from P̄ = 0 is the first stage of the
-/// T-stage game; its gain, projected onto B_{T_ini}, is K_1(T), and L̄ is L_1(T).
-/// Cost: T_max steps of O(N(d_0³ + d_0²(m + p))) with d_0 = T_ini(m + p), then one projection
-/// of all T_max gains stacked (two products of T_max·m rows); allocation-free steps (the
-/// outputs and the recursion's buffers are allocated once).
+/// T-stage game; its gain, projected onto B_{T_ini}, is K_1(T), and L̄ is L_1(T). The steps are
+/// those of [`WindowRecursion`], which uses the shift structure of F and E.
+/// Cost: T_max steps of O(N d_0²(m + p)) with d_0 = T_ini(m + p), then one projection of all
+/// T_max gains stacked (two products of T_max·m rows); allocation-free steps (the outputs and
+/// the recursion's buffers are allocated once).
 pub fn window_gains(
     pred: &Predictors,
     costs: Costs<'_>,
@@ -143,31 +144,18 @@ pub fn window_gains(
         return Err(HorizonError::Argument("t-max must be at least 1".into()));
     }
     let w = WindowDynamics::new(pred);
-    let inputs: Vec<usize> = costs.players.iter().map(|p| p.inputs).collect();
-    let sys = Dynamics {
-        a: w.f.as_ref(),
-        b: w.e.as_ref(),
-        c: w.g_z.as_ref(),
-        d: w.g_u.as_ref(),
-    };
-    let mut rec = Recursion::new(sys, &inputs, max_condition);
+    let mut rec = WindowRecursion::new(&w, costs, max_condition)?;
     let mut out = FirstStageGains {
         k: Vec::with_capacity(t_max),
         l: Vec::with_capacity(t_max),
         condition: Vec::with_capacity(t_max),
-    };
-    let refs = |i: usize| {
-        costs.players[i]
-            .reference
-            .constant()
-            .expect("checked constant")
     };
     // The window gains of all horizons stacked, projected together once the pass is done.
     let m = rec.k().nrows();
     let mut stacked = Mat::<f64>::zeros(t_max * m, w.len());
     for horizon in 1..=t_max {
         let kappa = rec
-            .step(costs, refs)
+            .step()
             .map_err(|source| HorizonError::Window { horizon, source })?;
         stacked
             .get_mut((horizon - 1) * m..horizon * m, ..)

@@ -12,6 +12,7 @@
 //!     dynamics z_{t+1} = F z_t + E u_t, y_t = G_z z_t + G_u u_t (design notes §4), whose t-th
 //!     step is the first-stage gain of the t-stage game, projected onto B_{T_ini} to give the
 //!     canonical representative. Cost O(T_max), against O(T_max⁴) for the backward sweep.
+//!     [`WindowRecursion`] runs it with the zeros and ones of F and E skipped.
 //! * [`play`] and [`RecedingHorizon`]: individual horizons per player (Theorem 4), simulated on
 //!   the data-driven one-step predictor, or stepped one action at a time inside a user's loop.
 
@@ -23,6 +24,7 @@ mod gains;
 mod play;
 mod sweep;
 mod window;
+mod window_recursion;
 
 pub use closed_loop::{closed_loop, closed_loops, ClosedLoop, InputsOutputs, LANES};
 pub use error::HorizonError;
@@ -30,3 +32,4 @@ pub use gains::{backward_gains, window_gains, FirstStageGains};
 pub use play::{play, Play, RecedingHorizon, Trajectory};
 pub use sweep::{sweep, HorizonResult, Method, Sweep, SweepOptions};
 pub use window::WindowDynamics;
+pub use window_recursion::WindowRecursion;

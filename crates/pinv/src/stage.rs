@@ -39,8 +39,18 @@ impl StageInverse {
         }
     }
 
-    /// Whether the diagonal block `range × range` of `h` is positive definite (Cholesky).
+    /// Whether the diagonal block `range × range` of `h` is positive definite (Cholesky). A 1 × 1
+    /// block is tested directly, finite and > 0, which is what the Cholesky factorization decides
+    /// for it, without faer's set-up that costs more than the test.
     pub fn block_is_positive_definite(&mut self, h: MatRef<'_, f64>, range: Range<usize>) -> bool {
+        if range.len() == 1 {
+            let d = h[(range.start, range.start)];
+            return d > 0.0 && d.is_finite();
+        }
+        self.cholesky_succeeds(h, range)
+    }
+
+    fn cholesky_succeeds(&mut self, h: MatRef<'_, f64>, range: Range<usize>) -> bool {
         let k = range.len();
         let mut block = self.lu.get_mut(..k, ..k);
         block.copy_from(h.get(range.clone(), range));
@@ -123,5 +133,30 @@ mod tests {
         let indefinite = Mat::from_fn(2, 2, |i, j| [[1.0, 0.0], [0.0, -1.0]][i][j]);
         assert!(s.block_is_positive_definite(indefinite.as_ref(), 0..1));
         assert!(!s.block_is_positive_definite(indefinite.as_ref(), 1..2));
+    }
+
+    #[test]
+    fn one_by_one_test_decides_as_cholesky_does() {
+        let mut s = StageInverse::new(1);
+        let values = [
+            1.0,
+            1e-300,
+            f64::MIN_POSITIVE / 4.0,
+            0.0,
+            -0.0,
+            -1e-300,
+            -2.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for v in values {
+            let h = Mat::from_fn(1, 1, |_, _| v);
+            assert_eq!(
+                s.block_is_positive_definite(h.as_ref(), 0..1),
+                s.cholesky_succeeds(h.as_ref(), 0..1),
+                "entry {v:e}"
+            );
+        }
     }
 }
