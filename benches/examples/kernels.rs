@@ -131,8 +131,8 @@ fn main() {
                     black_box(ddgame_horizon::closed_loop(
                         &w,
                         prep.costs(),
-                        gains.k[49].as_ref(),
-                        gains.l[49].as_ref(),
+                        gains.k(50),
+                        gains.l(50),
                         z0.as_ref(),
                         1000,
                         false,

@@ -34,7 +34,7 @@ fn main() {
                 None,
             )
             .unwrap();
-            println!("K_1(150) norm {:.6e}", g.k[149].norm_l2());
+            println!("K_1(150) norm {:.6e}", g.k(150).norm_l2());
         }
         "data-1e6" => {
             let data = paper_data(1_000_000);

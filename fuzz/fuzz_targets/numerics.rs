@@ -384,20 +384,18 @@ fuzz_target!(|case: Case| {
     match ddgame_horizon::window_gains(&pred, game.costs(), horizon, max_condition) {
         Ok(gains) => {
             ddgame_fuzz::note!("window_gains: Ok");
-            for &c in &gains.condition {
+            assert!(game.costs().constant_references());
+            assert_eq!(gains.horizons(), horizon);
+            for t in 1..=horizon {
+                let c = gains.condition(t);
                 assert!(
                     c >= 0.5 && c <= max_condition,
                     "κ₁ = {c}, limit {max_condition}"
                 );
+                assert_eq!(gains.k(t).shape(), (m, d0));
+                finite("K_1(T)", gains.k(t));
+                finite("L_1(T)", gains.l(t).as_mat());
             }
-            assert!(game.costs().constant_references());
-            assert_eq!(gains.k.len(), horizon);
-            for (k, l) in gains.k.iter().zip(&gains.l) {
-                assert_eq!(k.shape(), (m, d0));
-                finite("K_1(T)", k.as_ref());
-                finite("L_1(T)", l.as_mat());
-            }
-            finite_all("condition", &gains.condition);
         }
         Err(e) => {
             ddgame_fuzz::note!("{e}");

@@ -6,21 +6,62 @@ use std::sync::Mutex;
 use ddgame_backward::{Dims, Solver, SolverSettings};
 use ddgame_game::Costs;
 use ddgame_hankel::Predictors;
-use faer::{Col, Mat};
+use faer::{Col, ColRef, Mat, MatRef};
 
 use crate::window::WindowDynamics;
 use crate::window_recursion::WindowRecursion;
 use crate::HorizonError;
 
-/// First-stage gains of the T-stage games, T = 1..T_max (index T − 1).
+/// First-stage gains of the T-stage games, T = 1..T_max, stacked in two matrices (one
+/// allocation each, whatever T_max).
 #[derive(Clone, Debug)]
 pub struct FirstStageGains {
-    /// K_1(T), m × T_ini(m + p).
-    pub k: Vec<Mat<f64>>,
-    /// L_1(T), m entries.
-    pub l: Vec<Col<f64>>,
-    /// max_t κ₁(H̃_t) per horizon (the window recursion reports its own H̄).
-    pub condition: Vec<f64>,
+    /// K_1(T) in rows (T − 1)m..Tm: (T_max·m) × T_ini(m + p).
+    k: Mat<f64>,
+    /// L_1(T) in column T − 1: m × T_max.
+    l: Mat<f64>,
+    /// max_t κ₁(H̃_t) of horizon T at index T − 1 (the window recursion reports its own H̄).
+    condition: Vec<f64>,
+}
+
+impl FirstStageGains {
+    fn zeros(t_max: usize, m: usize, window_len: usize) -> FirstStageGains {
+        FirstStageGains {
+            k: Mat::zeros(t_max * m, window_len),
+            l: Mat::zeros(m, t_max),
+            condition: vec![0.0; t_max],
+        }
+    }
+
+    fn set(&mut self, horizon: usize, k: MatRef<'_, f64>, l: ColRef<'_, f64>, condition: f64) {
+        let m = self.l.nrows();
+        self.k
+            .get_mut((horizon - 1) * m..horizon * m, ..)
+            .copy_from(k);
+        self.l.col_mut(horizon - 1).copy_from(l);
+        self.condition[horizon - 1] = condition;
+    }
+
+    /// T_max: the gains are those of T = 1..T_max.
+    pub fn horizons(&self) -> usize {
+        self.condition.len()
+    }
+
+    /// K_1(T), m × T_ini(m + p), for 1 ≤ T ≤ T_max.
+    pub fn k(&self, horizon: usize) -> MatRef<'_, f64> {
+        let m = self.l.nrows();
+        self.k.get((horizon - 1) * m..horizon * m, ..)
+    }
+
+    /// L_1(T), m entries, for 1 ≤ T ≤ T_max.
+    pub fn l(&self, horizon: usize) -> ColRef<'_, f64> {
+        self.l.col(horizon - 1)
+    }
+
+    /// max_t κ₁(H̃_t) of the T-stage game (κ₁(H̄) of window step T), for 1 ≤ T ≤ T_max.
+    pub fn condition(&self, horizon: usize) -> f64 {
+        self.condition[horizon - 1]
+    }
 }
 
 fn constant_references(costs: Costs<'_>) -> Result<(), HorizonError> {
@@ -106,11 +147,7 @@ pub fn backward_gains(
     if let Some(Some(Err(e))) = results.iter().find(|r| matches!(r, Some(Err(_)))) {
         return Err(e.clone());
     }
-    let mut out = FirstStageGains {
-        k: Vec::with_capacity(t_max),
-        l: Vec::with_capacity(t_max),
-        condition: Vec::with_capacity(t_max),
-    };
+    let mut out = FirstStageGains::zeros(t_max, pred.m(), pred.window_len());
     for (idx, r) in results.into_iter().enumerate() {
         let Some(Ok((k, l, c))) = r else {
             return Err(HorizonError::Argument(format!(
@@ -118,9 +155,7 @@ pub fn backward_gains(
                 idx + 1
             )));
         };
-        out.k.push(k);
-        out.l.push(l);
-        out.condition.push(c);
+        out.set(idx + 1, k.as_ref(), l.as_ref(), c);
     }
     Ok(out)
 }
@@ -145,27 +180,14 @@ pub fn window_gains(
     }
     let w = WindowDynamics::new(pred);
     let mut rec = WindowRecursion::new(&w, costs, max_condition)?;
-    let mut out = FirstStageGains {
-        k: Vec::with_capacity(t_max),
-        l: Vec::with_capacity(t_max),
-        condition: Vec::with_capacity(t_max),
-    };
-    // The window gains of all horizons stacked, projected together once the pass is done.
-    let m = rec.k().nrows();
-    let mut stacked = Mat::<f64>::zeros(t_max * m, w.len());
+    let mut out = FirstStageGains::zeros(t_max, pred.m(), w.len());
     for horizon in 1..=t_max {
         let kappa = rec
             .step()
             .map_err(|source| HorizonError::Window { horizon, source })?;
-        stacked
-            .get_mut((horizon - 1) * m..horizon * m, ..)
-            .copy_from(rec.k());
-        out.l.push(rec.l().to_owned());
-        out.condition.push(kappa);
+        out.set(horizon, rec.k(), rec.l(), kappa);
     }
-    let canonical = w.canonical(stacked.as_ref());
-    out.k = (0..t_max)
-        .map(|t| canonical.get(t * m..(t + 1) * m, ..).to_owned())
-        .collect();
+    // The window gains of all horizons, projected together once the pass is done.
+    out.k = w.canonical(out.k.as_ref());
     Ok(out)
 }

@@ -67,9 +67,9 @@ fn mixed_gains(
     for (i, pl) in costs.players.iter().enumerate() {
         let (o, t) = (offsets[i], horizons[i]);
         k.get_mut(o..o + pl.inputs, ..)
-            .copy_from(gains.k[t - 1].get(o..o + pl.inputs, ..));
+            .copy_from(gains.k(t).get(o..o + pl.inputs, ..));
         l.get_mut(o..o + pl.inputs)
-            .copy_from(gains.l[t - 1].get(o..o + pl.inputs));
+            .copy_from(gains.l(t).get(o..o + pl.inputs));
     }
     Ok((k, l))
 }

@@ -139,14 +139,14 @@ pub fn sweep(
             let idxs = start..(start + LANES).min(opts.t_max);
             let batch: Vec<_> = idxs
                 .clone()
-                .map(|idx| (gains.k[idx].as_ref(), gains.l[idx].as_ref()))
+                .map(|idx| (gains.k(idx + 1), gains.l(idx + 1)))
                 .collect();
             let loops = closed_loops(&w, costs, &batch, z0, opts.steps);
             idxs.zip(loops)
                 .map(|(idx, cl)| HorizonResult {
                     horizon: idx + 1,
-                    k1: mat_to_rows(gains.k[idx].as_ref()),
-                    l1: gains.l[idx].iter().copied().collect(),
+                    k1: mat_to_rows(gains.k(idx + 1)),
+                    l1: gains.l(idx + 1).iter().copied().collect(),
                     closed_loop_cost: cl.cost,
                     spectral_radius: cl.spectral_radius,
                     divergent: cl.divergent,
@@ -200,7 +200,7 @@ pub fn sweep(
 /// max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ at T = idx + 1 (spectral norm of each player's rows).
 /// `offsets`: where each player's rows start.
 fn change(g: &FirstStageGains, costs: Costs<'_>, offsets: &[usize], idx: usize) -> f64 {
-    let diff: Mat<f64> = &g.k[idx] - &g.k[idx + 1];
+    let diff: Mat<f64> = g.k(idx + 1) - g.k(idx + 2);
     costs
         .players
         .iter()

@@ -64,7 +64,7 @@ fn loops_side_by_side_equal_loops_one_at_a_time_and_the_plain_sum() {
     // T = 1 diverges: over 10⁴ steps its costs overflow; over 1000 they are large but finite.
     for steps in [1, 1000, 10_000] {
         let pairs: Vec<_> = (0..t_max)
-            .map(|t| (gains.k[t].as_ref(), gains.l[t].as_ref()))
+            .map(|t| (gains.k(t + 1), gains.l(t + 1)))
             .collect();
         let batch = closed_loops(&w, game.costs(), &pairs, z0.as_ref(), steps);
         assert_eq!(batch.len(), t_max);

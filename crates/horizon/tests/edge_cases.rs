@@ -515,8 +515,8 @@ fn unit_discount_with_long_horizons() {
     assert!(gap < 1e-9, "Theorem 1 gap at T = {t}: {gap:e}");
 
     let w = window_gains(&pred, game.costs(), t, 1e12).unwrap();
-    let dk = (&w.k[t - 1] - s.k(1)).norm_max();
-    let dl = (&w.l[t - 1] - s.l(1)).norm_max();
+    let dk = (w.k(t) - s.k(1)).norm_max();
+    let dl = (w.l(t) - s.l(1)).norm_max();
     assert!(
         dk < 1e-9 && dl < 1e-9,
         "window vs Algorithm 1 at T = {t}: {dk:e}, {dl:e}"
@@ -653,7 +653,7 @@ fn check_shape(game: &Game, what: &str) {
     let w = window_gains(&pred, game.costs(), t, 1e12).unwrap();
     let b = backward_gains(&pred, game.costs(), t, SolverSettings::default(), None).unwrap();
     for h in 0..t {
-        let dk = (&w.k[h] - &b.k[h]).norm_max() / b.k[h].norm_max().max(1.0);
+        let dk = (w.k(h + 1) - b.k(h + 1)).norm_max() / b.k(h + 1).norm_max().max(1.0);
         assert!(
             dk < 1e-9,
             "{what}: window vs backward at T = {}: {dk:e}",

@@ -16,8 +16,8 @@ fn window_recursion_equals_backward_sweep_on_the_paper_data() {
     let b = backward_gains(&pred, game.costs(), t_max, SolverSettings::default(), None).unwrap();
     let mut worst: f64 = 0.0;
     for t in 0..t_max {
-        let dk = (&w.k[t] - &b.k[t]).norm_max();
-        let dl = (&w.l[t] - &b.l[t]).norm_max();
+        let dk = (w.k(t + 1) - b.k(t + 1)).norm_max();
+        let dl = (w.l(t + 1) - b.l(t + 1)).norm_max();
         worst = worst.max(dk).max(dl);
         assert!(
             dk <= 1e-9 && dl <= 1e-9,

@@ -18,7 +18,7 @@ use ddgame_horizon::{
     backward_gains, play, sweep, window_gains, HorizonError, Method, RecedingHorizon, SweepOptions,
 };
 use ddgame_testkit::{game_shapes, random_game, GameShape};
-use faer::{Col, Mat};
+use faer::{Col, ColRef};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestRunner};
 
@@ -36,11 +36,7 @@ const COST_TOL: f64 = 1e-6;
 /// Cases per property, and the skips allowed: the test fails when more cases skip than pass.
 const CASES: u32 = 32;
 
-fn max_abs(m: &Mat<f64>) -> f64 {
-    m.norm_max()
-}
-
-fn max_abs_col(c: &Col<f64>) -> f64 {
+fn max_abs_col(c: ColRef<'_, f64>) -> f64 {
     c.iter().fold(0.0_f64, |a, &x| a.max(x.abs()))
 }
 
@@ -102,16 +98,16 @@ fn compare_gains(shape: &GameShape, skipped: &AtomicUsize) -> Result<f64, TestCa
     let w = window_gains(&pred, game.costs(), t_max, 1e12);
     let b = backward_gains(&pred, game.costs(), t_max, SolverSettings::default(), None);
     let (w, b) = both_or_skip(w, b, skipped)?;
-    prop_assert_eq!(w.k.len(), t_max);
-    prop_assert_eq!(b.k.len(), t_max);
+    prop_assert_eq!(w.horizons(), t_max);
+    prop_assert_eq!(b.horizons(), t_max);
     let past = &pred.info().past_rank;
     let kappa_past = past.sigma_max / past.sigma_last_kept.expect("rich data: rank ≥ 1");
     let mut worst: f64 = 0.0;
     for t in 0..t_max {
-        prop_assert_eq!(w.k[t].shape(), (game.m(), pred.window_len()));
-        let (size_k, size_l) = (max_abs(&b.k[t]), max_abs_col(&b.l[t]));
-        let dk = max_abs(&(&w.k[t] - &b.k[t])) / size_k.max(1.0);
-        let dl = max_abs_col(&(&w.l[t] - &b.l[t])) / size_l.max(1.0);
+        prop_assert_eq!(w.k(t + 1).shape(), (game.m(), pred.window_len()));
+        let (size_k, size_l) = (b.k(t + 1).norm_max(), max_abs_col(b.l(t + 1)));
+        let dk = (w.k(t + 1) - b.k(t + 1)).norm_max() / size_k.max(1.0);
+        let dl = max_abs_col((w.l(t + 1) - b.l(t + 1)).as_ref()) / size_l.max(1.0);
         let unit = f64::EPSILON * kappa_past * size_k.max(size_l).max(1.0);
         worst = worst.max(dk.max(dl) / unit);
         prop_assert!(
@@ -119,8 +115,8 @@ fn compare_gains(shape: &GameShape, skipped: &AtomicUsize) -> Result<f64, TestCa
             "T = {}: relative |ΔK| = {dk:.3e}, |ΔL| = {dl:.3e} > {:.3e} (κ_past {kappa_past:.2e}, κ window {:.2e}, backward {:.2e}); seed {}",
             t + 1,
             GAIN_FACTOR * unit,
-            w.condition[t],
-            b.condition[t],
+            w.condition(t + 1),
+            b.condition(t + 1),
             shape.seed
         );
     }
