@@ -14,8 +14,9 @@
 //!   where R^i = blockdiag_j R^{ij}.
 //!
 //! It is the independent check of Algorithm 1 (Theorem 1), the limit the receding-horizon costs
-//! approach (Theorem 4), and — run on the window dynamics — the engine of `horizon`'s
-//! all-horizons-at-once recursion. [`Recursion`] is the allocation-free stepping core;
+//! approach (Theorem 4), and — run on the window dynamics — the reference that `horizon`'s
+//! structured all-horizons-at-once recursion is tested against. [`Recursion`] is the
+//! allocation-free stepping core;
 //! [`finite_horizon`] and [`infinite_horizon`] are the owned-result entry points.
 
 #![warn(missing_docs)]

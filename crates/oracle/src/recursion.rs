@@ -60,7 +60,7 @@ pub enum OracleError {
     Dimensions(String),
 }
 
-/// Borrowed (A, B, C, D): the true system, or the window dynamics of `horizon`.
+/// Borrowed (A, B, C, D): the true system, or the window dynamics in `horizon`'s tests.
 #[derive(Clone, Copy, Debug)]
 pub struct Dynamics<'a> {
     /// A (n × n).
@@ -672,7 +672,7 @@ pub fn infinite_horizon(
 
 /// Products of at most this many multiply-adds run as plain loops: below it faer's `matmul`
 /// spends more on its set-up (about 0.1 µs a call) than on the arithmetic. The oracle's
-/// products are mostly of this size (n, m, p of a few), the window recursion's in part.
+/// products are mostly of this size (n, m, p of a few).
 const SMALL_PRODUCT: usize = 64;
 
 /// dst = alpha·a·b (`Accum::Replace`) or dst += alpha·a·b (`Accum::Add`); each entry a dot
