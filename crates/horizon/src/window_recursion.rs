@@ -51,9 +51,10 @@ struct PlayerTerms {
 /// The coupled recursion on the window dynamics from P̄ = 0, s̄ = 0, w̄ = 0: step T gives the
 /// window gain and L̄ of the first stage of the T-stage game (design notes §4).
 ///
-/// Cost per step, with n = T_ini(m + p) and q = m + p: N·(2n²q + 2nq² + 4nq + O(n²)) flops
-/// plus the m × m inverse, against N·(4n²(m + n) + O(n²p)) for the general recursion; the
-/// loops run over contiguous columns. Allocates nothing.
+/// Cost per step, with n = T_ini(m + p) and q = m + p: N·(2n²q + nq² + O(nq)) multiply-adds
+/// plus the m × m inverse, against N·n²(3n + 2m + p) for the general recursion (on the paper's
+/// window, n = 8 and q = 4: about 1700 against 4600); the loops run over contiguous columns.
+/// Allocates nothing.
 pub struct WindowRecursion {
     n: usize,
     m: usize,
