@@ -12,8 +12,10 @@ use crate::window::WindowDynamics;
 use crate::window_recursion::WindowRecursion;
 use crate::HorizonError;
 
-/// First-stage gains of the T-stage games, T = 1..T_max, stacked in two matrices (one
-/// allocation each, whatever T_max).
+/// First-stage gains of the T-stage games, T = 1..T_max: K_1(T) of every T in one matrix and
+/// L_1(T) in another, not a pair of allocations per horizon.
+///
+/// The accessors take the horizon T itself and panic outside 1 ≤ T ≤ T_max.
 #[derive(Clone, Debug)]
 pub struct FirstStageGains {
     /// K_1(T) in rows (T − 1)m..Tm: (T_max·m) × T_ini(m + p).
@@ -42,24 +44,44 @@ impl FirstStageGains {
         self.condition[horizon - 1] = condition;
     }
 
+    fn check(&self, horizon: usize) {
+        assert!(
+            (1..=self.horizons()).contains(&horizon),
+            "horizon T = {horizon} outside 1..={}",
+            self.horizons()
+        );
+    }
+
     /// T_max: the gains are those of T = 1..T_max.
     pub fn horizons(&self) -> usize {
         self.condition.len()
     }
 
     /// K_1(T), m × T_ini(m + p), for 1 ≤ T ≤ T_max.
+    ///
+    /// # Panics
+    /// When T is 0 or above T_max.
     pub fn k(&self, horizon: usize) -> MatRef<'_, f64> {
+        self.check(horizon);
         let m = self.l.nrows();
         self.k.get((horizon - 1) * m..horizon * m, ..)
     }
 
     /// L_1(T), m entries, for 1 ≤ T ≤ T_max.
+    ///
+    /// # Panics
+    /// When T is 0 or above T_max.
     pub fn l(&self, horizon: usize) -> ColRef<'_, f64> {
+        self.check(horizon);
         self.l.col(horizon - 1)
     }
 
     /// max_t κ₁(H̃_t) of the T-stage game (κ₁(H̄) of window step T), for 1 ≤ T ≤ T_max.
+    ///
+    /// # Panics
+    /// When T is 0 or above T_max.
     pub fn condition(&self, horizon: usize) -> f64 {
+        self.check(horizon);
         self.condition[horizon - 1]
     }
 }

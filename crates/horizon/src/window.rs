@@ -3,6 +3,8 @@
 use ddgame_hankel::Predictors;
 use faer::{Col, ColRef, Mat, MatRef};
 
+use crate::error::HorizonError;
+
 /// z_{t+1} = F z_t + E u_t, y_t = G_z z_t + G_u u_t for the window
 /// z_t = U_0(t) = col(u_{t−T_ini}, …, u_{t−1}, y_{t−T_ini}, …, y_{t−1}) (oldest first), with
 /// G_1 = [G_z, G_u] the data-driven one-step predictor.
@@ -29,9 +31,38 @@ pub struct WindowDynamics {
 impl WindowDynamics {
     /// Builds F, E from G_1 of the predictors.
     pub fn new(pred: &Predictors) -> WindowDynamics {
-        let (t_ini, m, p) = (pred.t_ini(), pred.m(), pred.p());
+        Self::from_one_step_predictor(
+            pred.t_ini(),
+            pred.m(),
+            pred.g(1),
+            pred.behavior_basis().to_owned(),
+        )
+        .expect("the predictors' G_1 fits their T_ini, m and p")
+    }
+
+    /// The window dynamics of any one-step predictor G_1 = [G_z, G_u] (p × (T_ini(m + p) + m)),
+    /// with `basis` an orthonormal basis of B_{T_ini} (T_ini(m + p) rows); an error names the
+    /// size that does not fit.
+    pub fn from_one_step_predictor(
+        t_ini: usize,
+        m: usize,
+        g1: MatRef<'_, f64>,
+        basis: Mat<f64>,
+    ) -> Result<WindowDynamics, HorizonError> {
+        let p = g1.nrows();
         let d0 = t_ini * (m + p);
-        let g1 = pred.g(1);
+        if t_ini == 0 || m == 0 || p == 0 || g1.ncols() != d0 + m || basis.nrows() != d0 {
+            return Err(HorizonError::Argument(format!(
+                "one-step predictor {} × {} and basis {} × {} do not fit T_ini = {t_ini}, m = {m} \
+                 (expected p × {}, {} rows, all sizes at least 1)",
+                g1.nrows(),
+                g1.ncols(),
+                basis.nrows(),
+                basis.ncols(),
+                d0 + m,
+                d0
+            )));
+        }
         let g_z = g1.get(.., ..d0).to_owned();
         let g_u = g1.get(.., d0..).to_owned();
         let mut f = Mat::<f64>::zeros(d0, d0);
@@ -50,7 +81,7 @@ impl WindowDynamics {
         }
         f.get_mut(d0 - p.., ..).copy_from(&g_z);
         e.get_mut(d0 - p.., ..).copy_from(&g_u);
-        WindowDynamics {
+        Ok(WindowDynamics {
             t_ini,
             m,
             p,
@@ -58,8 +89,8 @@ impl WindowDynamics {
             e,
             g_z,
             g_u,
-            basis: pred.behavior_basis().to_owned(),
-        }
+            basis,
+        })
     }
 
     /// d_0 = T_ini(m + p).

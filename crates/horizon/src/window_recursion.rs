@@ -38,7 +38,8 @@ struct PlayerTerms {
     reference: Col<f64>,
     /// (D_iᵀ Q^i [G_u G_z])ᵀ ((m + n) × m_i): the stage-cost part of the first-order conditions.
     stage_cols: Mat<f64>,
-    /// D_iᵀ Q^i l^i (m_i).
+    /// D_iᵀ Q^{iᵀ} l^i (m_i), as the general recursion forms it (Q^i is symmetric to the
+    /// validation's tolerance, not always to the bit).
     stage_rhs: Col<f64>,
     /// P̄^i, s̄^i, w̄^i of the stage after the one being computed, and the buffers of the next.
     pbar: Mat<f64>,
@@ -53,19 +54,18 @@ struct PlayerTerms {
 ///
 /// Cost per step, with n = T_ini(m + p) and q = m + p: N·(2n²q + nq² + O(nq)) multiply-adds
 /// plus the m × m inverse, against N·n²(3n + 2m + p) for the general recursion (on the paper's
-/// window, n = 8 and q = 4: about 1700 against 4600); the loops run over contiguous columns.
-/// Allocates nothing.
+/// window, n = 8 and q = 4: about 1700 against 4600); the O(n²) loops run over contiguous
+/// columns. Allocates nothing.
 pub struct WindowRecursion {
     n: usize,
     m: usize,
     max_condition: f64,
     /// I: the newest input block, then the newest output block.
     dense: Vec<usize>,
-    /// S as two runs (target, source, length): indices target.. of the new window hold
-    /// indices source.. of the old (S[source + k, target + k] = 1).
+    /// The ones of S, as two diagonal runs.
     shift: Shift,
-    /// σ⁻¹(c): the source of index c of the new window, if any.
-    source_of: Vec<Option<usize>>,
+    /// For each column c of S, the row r with S[r, c] = 1, if any.
+    row_of_col: Vec<Option<usize>>,
     /// G_zᵀ (n × p).
     g_zt: Mat<f64>,
     /// Ê = [I_m; G_u] (q × m).
@@ -98,7 +98,11 @@ pub struct WindowRecursion {
 }
 
 impl WindowRecursion {
-    /// The recursion of `window` for `costs`, whose references must be constant.
+    /// The recursion of `window` for `costs`, from P̄ = 0, s̄ = 0, w̄ = 0.
+    ///
+    /// # Errors
+    /// [`HorizonError::VaryingReference`] for a reference that varies with the stage, and
+    /// [`HorizonError::Argument`] when the players' inputs or Q^i do not fit the window's m and p.
     pub fn new(
         window: &WindowDynamics,
         costs: Costs<'_>,
@@ -109,11 +113,12 @@ impl WindowRecursion {
         let q = m + p;
         let um = t_ini * m;
         let dense: Vec<usize> = ((um - m)..um).chain((n - p)..n).collect();
-        let shift = Shift([(m, 0, um - m), (um + p, um, n - um - p)]);
-        let mut source_of = vec![None; n];
-        for &(target, source, len) in &shift.0 {
+        // (Sz)[r] = z[r + m] in the input blocks, z[r + p] in the output blocks.
+        let shift = Shift([(0, m, um - m), (um, um + p, n - um - p)]);
+        let mut row_of_col = vec![None; n];
+        for &(row, col, len) in &shift.0 {
             for k in 0..len {
-                source_of[target + k] = Some(source + k);
+                row_of_col[col + k] = Some(row + k);
             }
         }
         let mut e_hat = Mat::<f64>::zeros(q, m);
@@ -123,6 +128,12 @@ impl WindowRecursion {
         e_hat.get_mut(m.., ..).copy_from(&window.g_u);
         let g1 = faer::concat![[window.g_u, window.g_z]];
         let offsets = costs.input_offsets();
+        if costs.m() != m {
+            return Err(HorizonError::Argument(format!(
+                "the players have {} inputs in all, the window m = {m}",
+                costs.m()
+            )));
+        }
         let mut players = Vec::with_capacity(costs.players.len());
         for (i, pl) in costs.players.iter().enumerate() {
             let reference = pl
@@ -130,6 +141,16 @@ impl WindowRecursion {
                 .constant()
                 .ok_or(HorizonError::VaryingReference(i))?
                 .to_owned();
+            let sizes = costs.players.iter().map(|pj| (pj.inputs, pj.inputs));
+            let fits = pl.q.shape() == (p, p)
+                && reference.nrows() == p
+                && pl.r.len() == costs.players.len()
+                && pl.r.iter().map(|r| r.shape()).eq(sizes);
+            if !fits {
+                return Err(HorizonError::Argument(format!(
+                    "players[{i}]: q, r or reference does not fit p = {p} and the players' inputs"
+                )));
+            }
             let (o, mi) = (offsets[i], pl.inputs);
             let mut weights = Mat::<f64>::zeros(q, q);
             for (j, rij) in pl.r.iter().enumerate() {
@@ -145,8 +166,8 @@ impl WindowRecursion {
                 offset: o,
                 discount: pl.discount,
                 weights,
-                stage_cols: g1.transpose() * &pl.q * g_ui,
-                stage_rhs: g_ui.transpose() * &pl.q * &reference,
+                stage_cols: g1.transpose() * pl.q.transpose() * g_ui,
+                stage_rhs: g_ui.transpose() * pl.q.transpose() * &reference,
                 reference,
                 pbar: Mat::zeros(n, n),
                 pbar_next: Mat::zeros(n, n),
@@ -161,7 +182,7 @@ impl WindowRecursion {
             max_condition,
             dense,
             shift,
-            source_of,
+            row_of_col,
             g_zt: window.g_z.transpose().to_owned(),
             e_hat,
             players,
@@ -184,6 +205,11 @@ impl WindowRecursion {
     }
 
     /// One backward step; returns κ₁(H̄).
+    ///
+    /// # Errors
+    /// As the general recursion's step: [`OracleError::NotConvex`] when a player's own block
+    /// of H̄ is not positive definite, [`OracleError::Singular`] when κ₁(H̄) is not finite or
+    /// above the limit, [`OracleError::Diverged`] when P̄ or w̄ leave the floating-point range.
     pub fn step(&mut self) -> Result<f64, OracleError> {
         self.first_order_conditions();
         let at = |steps: usize| format!("{} steps before the end", steps + 1);
@@ -272,8 +298,7 @@ impl WindowRecursion {
             let cr = contiguous(c_t.rb_mut().col_mut(r));
             cr.copy_from_slice(self.g_zt.col_as_slice(r));
             for j in 0..m {
-                let kj = k_t.rb().col(j).try_as_col_major().expect("contiguous");
-                axpy(cr, self.e_hat[(m + r, j)], kj.as_slice());
+                axpy(cr, self.e_hat[(m + r, j)], contiguous_ref(k_t.rb().col(j)));
             }
         }
         for r in 0..m {
@@ -347,7 +372,7 @@ impl WindowRecursion {
         for c in 0..n {
             let next = pl.pbar_next.col_as_slice_mut(c);
             next.fill(0.0);
-            if let Some(sc) = self.source_of[c] {
+            if let Some(sc) = self.row_of_col[c] {
                 self.shift.add(next, delta, pb.col_as_slice(sc));
             }
             for k in 0..self.dense.len() {
@@ -382,18 +407,15 @@ impl WindowRecursion {
     }
 }
 
-/// The shift S of the window as runs of indices.
+/// The shift S of the window: runs (row, col, len) with S[row + k, col + k] = 1 for k < len,
+/// zero elsewhere.
 struct Shift([(usize, usize, usize); 2]);
 
 impl Shift {
-    /// dst += alpha·Sᵀ src: dst[target + k] += alpha·src[source + k].
+    /// dst += alpha·Sᵀ src: dst[col + k] += alpha·src[row + k].
     fn add(&self, dst: &mut [f64], alpha: f64, src: &[f64]) {
-        for &(target, source, len) in &self.0 {
-            axpy(
-                &mut dst[target..target + len],
-                alpha,
-                &src[source..source + len],
-            );
+        for &(row, col, len) in &self.0 {
+            axpy(&mut dst[col..col + len], alpha, &src[row..row + len]);
         }
     }
 }
@@ -403,6 +425,13 @@ fn contiguous(col: ColMut<'_, f64>) -> &mut [f64] {
     col.try_as_col_major_mut()
         .expect("faer columns are contiguous")
         .as_slice_mut()
+}
+
+/// [`contiguous`], read-only.
+fn contiguous_ref(col: ColRef<'_, f64>) -> &[f64] {
+    col.try_as_col_major()
+        .expect("faer columns are contiguous")
+        .as_slice()
 }
 
 /// Σ a_k b_k over the shorter of the two.
