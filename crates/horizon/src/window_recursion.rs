@@ -81,8 +81,6 @@ pub struct WindowRecursion {
     gbar_xt: Mat<f64>,
     gbar: Col<f64>,
     inv: StageInverse,
-    /// H̄^{-1}, copied out of `inv`.
-    h_inv: Mat<f64>,
     /// One row of V_i = Ê_iᵀ P̄^i[I, :] (n), and its entries at I (q).
     v: Vec<f64>,
     v_dense: Vec<f64>,
@@ -121,11 +119,8 @@ impl WindowRecursion {
                 row_of_col[col + k] = Some(row + k);
             }
         }
-        let mut e_hat = Mat::<f64>::zeros(q, m);
-        for j in 0..m {
-            e_hat[(j, j)] = 1.0;
-        }
-        e_hat.get_mut(m.., ..).copy_from(&window.g_u);
+        // Ê = E[I, :]: E is zero off the rows at I.
+        let e_hat = Mat::from_fn(q, m, |k, j| window.e[(dense[k], j)]);
         let g1 = faer::concat![[window.g_u, window.g_z]];
         let offsets = costs.input_offsets();
         if costs.m() != m {
@@ -192,7 +187,6 @@ impl WindowRecursion {
             gbar_xt: Mat::zeros(n, m),
             gbar: Col::zeros(m),
             inv: StageInverse::new(m),
-            h_inv: Mat::zeros(m, m),
             v: vec![0.0; n],
             v_dense: vec![0.0; q],
             f_hat: vec![0.0; q],
@@ -230,7 +224,6 @@ impl WindowRecursion {
                 limit: self.max_condition,
             });
         }
-        self.h_inv.copy_from(self.inv.inverse());
         self.gains();
         let mut finite = true;
         for i in 0..self.players.len() {
@@ -286,12 +279,13 @@ impl WindowRecursion {
     /// K̄ᵀ = −Ḡᵀ H̄^{-ᵀ} and C_clᵀ = G_zᵀ + K̄ᵀ G_uᵀ into Wᵀ, L̄ = H̄^{-1} ḡ, f̂ = Ê L̄.
     fn gains(&mut self) {
         let m = self.m;
+        let h_inv = self.inv.inverse();
         let (mut k_t, mut c_t) = self.wt.as_mut().split_at_col_mut(m);
         for r in 0..m {
             let kr = contiguous(k_t.rb_mut().col_mut(r));
             kr.fill(0.0);
             for k in 0..m {
-                axpy(kr, -self.h_inv[(r, k)], self.gbar_xt.col_as_slice(k));
+                axpy(kr, -h_inv[(r, k)], self.gbar_xt.col_as_slice(k));
             }
         }
         for r in 0..self.g_zt.ncols() {
@@ -302,7 +296,7 @@ impl WindowRecursion {
             }
         }
         for r in 0..m {
-            self.l[r] = (0..m).map(|k| self.h_inv[(r, k)] * self.gbar[k]).sum();
+            self.l[r] = (0..m).map(|k| h_inv[(r, k)] * self.gbar[k]).sum();
         }
         for (r, fr) in self.f_hat.iter_mut().enumerate() {
             *fr = (0..m).map(|k| self.e_hat[(r, k)] * self.l[k]).sum();
