@@ -12,6 +12,8 @@
 //!   Only stable loops are compared over many steps: on a divergent loop any rounding grows
 //!   like ρ^k relative to the bounded modes.
 
+mod common;
+
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ddgame_game::{Game, System};
@@ -19,47 +21,18 @@ use ddgame_hankel::{
     hankel_transposed, predictors_for_horizon, Predictors, RankOptions, RowLayout,
 };
 use ddgame_horizon::{play, sweep, HorizonError, Play, RecedingHorizon, SweepOptions};
-use ddgame_testkit::{game_shapes, paper_game, random_game, GameShape};
+use ddgame_testkit::{paper_game, random_game, GameShape};
 use faer::{Col, ColRef};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+
+use common::{constant_shapes, finish, predictors, runner, CASES};
+use proptest::test_runner::TestCaseError;
 
 const EPS: f64 = f64::EPSILON;
 /// Constant in front of the `size · ε` bounds (small factors of the rounding bounds).
 const C: f64 = 10.0;
 /// Steps compared step by step.
 const STEPS: usize = 60;
-const CASES: u32 = 32;
-
-/// Random game shapes (N 1–4, m_i 1–3, p 1–4, n 1–6, T_max 1–6) with constant references.
-fn constant_shapes() -> impl Strategy<Value = GameShape> {
-    game_shapes(6).prop_map(|mut s| {
-        s.varying_reference = false;
-        s
-    })
-}
-
-fn runner() -> TestRunner {
-    TestRunner::new(Config {
-        cases: CASES,
-        max_global_rejects: CASES,
-        failure_persistence: None,
-        ..Config::default()
-    })
-}
-
-/// Rich data refused by `predictors_for_horizon` (a data-layer bug, see the report): counted
-/// and skipped, so that it does not hide what this file tests.
-static REFUSED: AtomicUsize = AtomicUsize::new(0);
-
-fn predictors(game: &Game, t_max: usize) -> Result<Predictors, TestCaseError> {
-    predictors_for_horizon(&game.data, game.t_ini, t_max, &RankOptions::default())
-        .map(|(p, _)| p)
-        .map_err(|e| {
-            REFUSED.fetch_add(1, Ordering::Relaxed);
-            TestCaseError::reject(format!("rich data refused: {e}"))
-        })
-}
 
 /// σ_1/σ_r of the depth-(T_ini + T_max) data matrix behind the predictors (r = its rank).
 fn data_kappa(game: &Game, pred: &Predictors) -> f64 {
@@ -135,7 +108,7 @@ fn compare_steps(
 #[test]
 fn play_with_equal_horizons_gives_the_sweeps_costs() {
     let skipped = AtomicUsize::new(0);
-    let result = runner().run(&constant_shapes(), |shape| {
+    let result = runner().run(&constant_shapes(6), |shape| {
         let rg = random_game(&shape);
         let (game, t_max) = (&rg.game, rg.horizon);
         let pred = predictors(game, t_max)?;
@@ -190,20 +163,14 @@ fn play_with_equal_horizons_gives_the_sweeps_costs() {
         "play = sweep: {CASES} cases, {} skipped",
         skipped.load(Ordering::Relaxed)
     );
-    eprintln!(
-        "  rich data refused by predictors_for_horizon (this file so far): {}",
-        REFUSED.load(Ordering::Relaxed)
-    );
-    if let Err(e) = result {
-        panic!("{e}");
-    }
+    finish(result);
 }
 
 #[test]
 fn receding_horizon_steps_reproduce_play() {
     let skipped = AtomicUsize::new(0);
     let worst = std::sync::Mutex::new(0.0_f64);
-    let result = runner().run(&constant_shapes(), |shape| {
+    let result = runner().run(&constant_shapes(6), |shape| {
         let rg = random_game(&shape);
         let (game, t_max) = (&rg.game, rg.horizon);
         let pred = predictors(game, t_max)?;
@@ -232,13 +199,7 @@ fn receding_horizon_steps_reproduce_play() {
         skipped.load(Ordering::Relaxed),
         *worst.lock().unwrap()
     );
-    eprintln!(
-        "  rich data refused by predictors_for_horizon (this file so far): {}",
-        REFUSED.load(Ordering::Relaxed)
-    );
-    if let Err(e) = result {
-        panic!("{e}");
-    }
+    finish(result);
 }
 
 /// One step of the true system: y = C x + D u, x ← A x + B u.
@@ -252,7 +213,7 @@ fn plant_step(sys: &System, x: &mut Col<f64>, u: &Col<f64>) -> Col<f64> {
 fn the_true_system_under_the_controller_follows_the_predicted_trajectory() {
     let (skipped, unstable) = (AtomicUsize::new(0), AtomicUsize::new(0));
     let worst = std::sync::Mutex::new(0.0_f64);
-    let result = runner().run(&constant_shapes(), |shape| {
+    let result = runner().run(&constant_shapes(6), |shape| {
         let rg = random_game(&shape);
         let (game, t_max) = (&rg.game, rg.horizon);
         let sys = game
@@ -302,13 +263,7 @@ fn the_true_system_under_the_controller_follows_the_predicted_trajectory() {
         unstable.load(Ordering::Relaxed),
         *worst.lock().unwrap()
     );
-    eprintln!(
-        "  rich data refused by predictors_for_horizon (this file so far): {}",
-        REFUSED.load(Ordering::Relaxed)
-    );
-    if let Err(e) = result {
-        panic!("{e}");
-    }
+    finish(result);
 }
 
 #[test]

@@ -9,18 +9,21 @@
 //! max(1, ‖K‖) and max(1, ‖L‖). Cases the solvers refuse as ill-conditioned are skipped rather
 //! than compared.
 
+mod common;
+
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ddgame_backward::SolverSettings;
-use ddgame_game::{Game, Reference};
-use ddgame_hankel::{predictors_for_horizon, Predictors, RankOptions};
+use ddgame_game::Reference;
 use ddgame_horizon::{
     backward_gains, play, sweep, window_gains, HorizonError, Method, RecedingHorizon, SweepOptions,
 };
 use ddgame_testkit::{game_shapes, random_game, GameShape};
 use faer::{Col, ColRef};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+
+use common::{constant_shapes, finish, predictors, runner, CASES};
+use proptest::test_runner::TestCaseError;
 
 /// Gains of the two methods agree to GAIN_FACTOR·ε·κ_past·max(1, ‖K‖, ‖L‖) (entrywise maxima),
 /// relative to max(1, largest entry). Over 20 000 random shapes (about 90 000 horizons) the
@@ -33,41 +36,9 @@ const GAIN_FACTOR: f64 = 2000.0;
 /// function of (K, L), so a 1e-9 change of the gains moves it by ~1e-9 times the loop's
 /// sensitivity 1/(1 − ρ); 1e-6 allows ρ up to ~0.999.
 const COST_TOL: f64 = 1e-6;
-/// Cases per property, and the skips allowed: the test fails when more cases skip than pass.
-const CASES: u32 = 32;
 
 fn max_abs_col(c: ColRef<'_, f64>) -> f64 {
     c.iter().fold(0.0_f64, |a, &x| a.max(x.abs()))
-}
-
-/// Random game shapes (N 1–4, m_i 1–3, p 1–4, n 1–6, T_max 1–8) with constant references.
-fn constant_shapes() -> impl Strategy<Value = GameShape> {
-    game_shapes(8).prop_map(|mut s| {
-        s.varying_reference = false;
-        s
-    })
-}
-
-/// Rich data refused by `predictors_for_horizon` (a data-layer bug, see the report): counted
-/// and skipped, so that it does not hide what this file tests.
-static REFUSED: AtomicUsize = AtomicUsize::new(0);
-
-fn predictors(game: &Game, t_max: usize) -> Result<Predictors, TestCaseError> {
-    predictors_for_horizon(&game.data, game.t_ini, t_max, &RankOptions::default())
-        .map(|(p, _)| p)
-        .map_err(|e| {
-            REFUSED.fetch_add(1, Ordering::Relaxed);
-            TestCaseError::reject(format!("rich data refused: {e}"))
-        })
-}
-
-fn runner() -> TestRunner {
-    TestRunner::new(Config {
-        cases: CASES,
-        max_global_rejects: CASES,
-        failure_persistence: None,
-        ..Config::default()
-    })
 }
 
 /// Both methods' results, or the case rejected and counted as skipped when either refused it.
@@ -127,7 +98,7 @@ fn compare_gains(shape: &GameShape, skipped: &AtomicUsize) -> Result<f64, TestCa
 fn window_gains_equal_backward_gains_for_every_horizon() {
     let skipped = AtomicUsize::new(0);
     let worst = std::sync::Mutex::new(0.0_f64);
-    let result = runner().run(&constant_shapes(), |shape| {
+    let result = runner().run(&constant_shapes(8), |shape| {
         let ratio = compare_gains(&shape, &skipped)?;
         let mut g = worst.lock().unwrap();
         *g = g.max(ratio);
@@ -139,13 +110,7 @@ fn window_gains_equal_backward_gains_for_every_horizon() {
         skipped.load(Ordering::Relaxed),
         *worst.lock().unwrap()
     );
-    eprintln!(
-        "  rich data refused by predictors_for_horizon (this file so far): {}",
-        REFUSED.load(Ordering::Relaxed)
-    );
-    if let Err(e) = result {
-        panic!("{e}");
-    }
+    finish(result);
 }
 
 /// A game whose past block has κ_past ≈ 4700 and gains of size ≈ 130: the methods differ by
@@ -174,7 +139,7 @@ fn ill_conditioned_past_block_stays_within_the_scaled_tolerance() {
 fn sweep_by_window_and_by_backward_agree() {
     let skipped = AtomicUsize::new(0);
     let (stable, selected) = (AtomicUsize::new(0), AtomicUsize::new(0));
-    let result = runner().run(&constant_shapes(), |shape| {
+    let result = runner().run(&constant_shapes(8), |shape| {
         let rg = random_game(&shape);
         let (game, t_max) = (&rg.game, rg.horizon);
         let pred = predictors(game, t_max)?;
@@ -245,13 +210,7 @@ fn sweep_by_window_and_by_backward_agree() {
         selected.load(Ordering::Relaxed),
         stable.load(Ordering::Relaxed)
     );
-    eprintln!(
-        "  rich data refused by predictors_for_horizon (this file so far): {}",
-        REFUSED.load(Ordering::Relaxed)
-    );
-    if let Err(e) = result {
-        panic!("{e}");
-    }
+    finish(result);
 }
 
 proptest! {
