@@ -25,9 +25,11 @@ use ddgame_testkit::{paper_game, random_game, GameShape};
 use faer::{Col, ColRef};
 use proptest::prelude::*;
 
-use common::{constant_shapes, finish, predictors, runner, CASES};
+use common::{constant_shapes, finish, predictors, runner};
 use proptest::test_runner::TestCaseError;
 
+/// Cases per property, and the rejections allowed.
+const CASES: u32 = 32;
 const EPS: f64 = f64::EPSILON;
 /// Constant in front of the `size · ε` bounds (small factors of the rounding bounds).
 const C: f64 = 10.0;
@@ -108,7 +110,7 @@ fn compare_steps(
 #[test]
 fn play_with_equal_horizons_gives_the_sweeps_costs() {
     let skipped = AtomicUsize::new(0);
-    let result = runner().run(&constant_shapes(6), |shape| {
+    let result = runner(CASES).run(&constant_shapes(6), |shape| {
         let rg = random_game(&shape);
         let (game, t_max) = (&rg.game, rg.horizon);
         let pred = predictors(game, t_max)?;
@@ -170,7 +172,7 @@ fn play_with_equal_horizons_gives_the_sweeps_costs() {
 fn receding_horizon_steps_reproduce_play() {
     let skipped = AtomicUsize::new(0);
     let worst = std::sync::Mutex::new(0.0_f64);
-    let result = runner().run(&constant_shapes(6), |shape| {
+    let result = runner(CASES).run(&constant_shapes(6), |shape| {
         let rg = random_game(&shape);
         let (game, t_max) = (&rg.game, rg.horizon);
         let pred = predictors(game, t_max)?;
@@ -213,7 +215,7 @@ fn plant_step(sys: &System, x: &mut Col<f64>, u: &Col<f64>) -> Col<f64> {
 fn the_true_system_under_the_controller_follows_the_predicted_trajectory() {
     let (skipped, unstable) = (AtomicUsize::new(0), AtomicUsize::new(0));
     let worst = std::sync::Mutex::new(0.0_f64);
-    let result = runner().run(&constant_shapes(6), |shape| {
+    let result = runner(CASES).run(&constant_shapes(6), |shape| {
         let rg = random_game(&shape);
         let (game, t_max) = (&rg.game, rg.horizon);
         let sys = game

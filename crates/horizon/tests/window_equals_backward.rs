@@ -22,7 +22,7 @@ use ddgame_testkit::{game_shapes, random_game, GameShape};
 use faer::{Col, ColRef};
 use proptest::prelude::*;
 
-use common::{constant_shapes, finish, predictors, runner, CASES};
+use common::{constant_shapes, finish, predictors, runner};
 use proptest::test_runner::TestCaseError;
 
 /// Gains of the two methods agree to GAIN_FACTOR·ε·κ_past·max(1, ‖K‖, ‖L‖) (entrywise maxima),
@@ -36,6 +36,8 @@ const GAIN_FACTOR: f64 = 2000.0;
 /// function of (K, L), so a 1e-9 change of the gains moves it by ~1e-9 times the loop's
 /// sensitivity 1/(1 − ρ); 1e-6 allows ρ up to ~0.999.
 const COST_TOL: f64 = 1e-6;
+/// Cases per property, and the skips allowed: the test fails when more cases skip than pass.
+const CASES: u32 = 32;
 
 fn max_abs_col(c: ColRef<'_, f64>) -> f64 {
     c.iter().fold(0.0_f64, |a, &x| a.max(x.abs()))
@@ -98,7 +100,7 @@ fn compare_gains(shape: &GameShape, skipped: &AtomicUsize) -> Result<f64, TestCa
 fn window_gains_equal_backward_gains_for_every_horizon() {
     let skipped = AtomicUsize::new(0);
     let worst = std::sync::Mutex::new(0.0_f64);
-    let result = runner().run(&constant_shapes(8), |shape| {
+    let result = runner(CASES).run(&constant_shapes(8), |shape| {
         let ratio = compare_gains(&shape, &skipped)?;
         let mut g = worst.lock().unwrap();
         *g = g.max(ratio);
@@ -139,7 +141,7 @@ fn ill_conditioned_past_block_stays_within_the_scaled_tolerance() {
 fn sweep_by_window_and_by_backward_agree() {
     let skipped = AtomicUsize::new(0);
     let (stable, selected) = (AtomicUsize::new(0), AtomicUsize::new(0));
-    let result = runner().run(&constant_shapes(8), |shape| {
+    let result = runner(CASES).run(&constant_shapes(8), |shape| {
         let rg = random_game(&shape);
         let (game, t_max) = (&rg.game, rg.horizon);
         let pred = predictors(game, t_max)?;

@@ -8,16 +8,20 @@
 //! the tolerance after t steps is [`FACTOR`]·ε·κ·t·max(1, ‖P̄‖), κ the largest κ₁(H̄) and ‖P̄‖
 //! the largest entry of any P̄^i so far, relative to max(1, largest entry) of each quantity.
 
+mod common;
+
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ddgame_game::{Costs, Game};
-use ddgame_hankel::{predictors_for_horizon, Predictors, RankOptions};
-use ddgame_horizon::{WindowDynamics, WindowRecursion};
+use ddgame_hankel::Predictors;
+use ddgame_horizon::{HorizonError, WindowDynamics, WindowRecursion};
 use ddgame_oracle::{Dynamics, OracleError, Recursion};
-use ddgame_testkit::{game_shapes, mat, paper_game, random_game, scalar_player, GameShape};
+use ddgame_testkit::{mat, paper_game, random_game, scalar_player, GameShape};
 use faer::{ColRef, Mat, MatRef};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use proptest::test_runner::TestCaseError;
+
+use common::{constant_shapes, finish, predictors, runner};
 
 /// With `CASES` raised to 2 000 (random shapes of 60 steps), the largest difference was
 /// 3.7 ε·κ·t·max(1, ‖P̄‖); this leaves a factor 27. The random games' weights are of order 1,
@@ -161,29 +165,13 @@ fn compare_on_data(
     compare(&WindowDynamics::new(pred), game.costs(), steps, skipped)
 }
 
-fn one_step_predictors(game: &Game) -> Result<Predictors, TestCaseError> {
-    predictors_for_horizon(&game.data, game.t_ini, 1, &RankOptions::default())
-        .map(|(p, _)| p)
-        .map_err(|e| TestCaseError::reject(format!("data refused: {e}")))
-}
-
 #[test]
 fn structured_window_recursion_equals_the_general_one_on_random_games() {
     let skipped = AtomicUsize::new(0);
     let worst = std::sync::Mutex::new(0.0_f64);
-    let mut runner = TestRunner::new(Config {
-        cases: CASES,
-        max_global_rejects: CASES,
-        failure_persistence: None,
-        ..Config::default()
-    });
-    let shapes = game_shapes(4).prop_map(|mut s: GameShape| {
-        s.varying_reference = false;
-        s
-    });
-    let result = runner.run(&shapes, |shape| {
+    let result = runner(CASES).run(&constant_shapes(4), |shape| {
         let rg = random_game(&shape);
-        let pred = one_step_predictors(&rg.game)?;
+        let pred = predictors(&rg.game, 1)?;
         let c = compare_on_data(&rg.game, &pred, STEPS, &skipped)?;
         let mut w = worst.lock().unwrap();
         *w = w.max(c.worst);
@@ -194,7 +182,7 @@ fn structured_window_recursion_equals_the_general_one_on_random_games() {
         worst.lock().unwrap(),
         skipped.load(Ordering::Relaxed)
     );
-    result.unwrap();
+    finish(result);
 }
 
 /// Shapes the random strategy reaches only by chance: T_ini = 1 (no shift at all), one output,
@@ -222,7 +210,7 @@ fn structured_window_recursion_equals_the_general_one_on_edge_shapes() {
             shape(vec![1, 2, 2], 3, 3, seed),
         ] {
             let rg = random_game(&s);
-            let pred = one_step_predictors(&rg.game).expect("rich data");
+            let pred = predictors(&rg.game, 1).expect("rich data");
             t_ini_one += usize::from(rg.game.t_ini == 1);
             let c = compare_on_data(&rg.game, &pred, STEPS, &skipped)
                 .unwrap_or_else(|e| panic!("{s:?}: {e}"));
@@ -235,7 +223,7 @@ fn structured_window_recursion_equals_the_general_one_on_edge_shapes() {
 #[test]
 fn structured_window_recursion_equals_the_general_one_on_the_paper_data() {
     let game = paper_game(500, 1);
-    let pred = one_step_predictors(&game).expect("the paper's data are rich");
+    let pred = predictors(&game, 1).expect("the paper's data are rich");
     let skipped = AtomicUsize::new(0);
     let c = compare_on_data(&game, &pred, 164, &skipped).expect("agree on every step");
     assert_eq!((c.steps, c.stopped), (164, None));
@@ -284,4 +272,26 @@ fn both_recursions_report_divergence_at_the_same_step() {
     let c = compare(&window, Costs { players: &players }, 6, &skipped).expect("same error");
     assert_eq!(c.steps, 1);
     assert_eq!(c.stopped, Some(OracleError::Diverged(2)));
+}
+
+/// Costs that do not fit the window are an argument error naming what does not fit, not a
+/// panic inside the first step.
+#[test]
+fn costs_that_do_not_fit_the_window_are_refused() {
+    let window = scalar_window(0.5, [2.0, 0.5], [0.1, 1.0]);
+    let refused = |players: &[ddgame_game::Player]| match WindowRecursion::new(
+        &window,
+        Costs { players },
+        MAX_CONDITION,
+    ) {
+        Err(HorizonError::Argument(message)) => message,
+        Err(e) => panic!("another error: {e}"),
+        Ok(_) => panic!("accepted"),
+    };
+    let mut wide_q = scalar_player("", 1.0, &[1.0, 0.0]);
+    wide_q.q = Mat::identity(2, 2);
+    let message = refused(&[wide_q, scalar_player("", 1.0, &[0.0, 1.0])]);
+    assert!(message.starts_with("players[0]"), "{message}");
+    let message = refused(&[scalar_player("", 1.0, &[1.0])]);
+    assert!(message.contains("window m = 2"), "{message}");
 }

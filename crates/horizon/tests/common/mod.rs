@@ -9,10 +9,6 @@ use ddgame_testkit::{game_shapes, GameShape};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestError, TestRunner};
 
-/// Cases per property, and the skips allowed: the runner gives up when more cases skip than
-/// that.
-pub const CASES: u32 = 32;
-
 /// Random game shapes (N 1–4, m_i 1–3, p 1–4, n 1–6, T_max 1–`max_horizon`) with constant
 /// references, as the sweep and `play` require.
 pub fn constant_shapes(max_horizon: usize) -> impl Strategy<Value = GameShape> {
@@ -22,10 +18,12 @@ pub fn constant_shapes(max_horizon: usize) -> impl Strategy<Value = GameShape> {
     })
 }
 
-pub fn runner() -> TestRunner {
+/// A runner of `cases` cases without failure persistence, which gives up when more than `cases`
+/// are rejected.
+pub fn runner(cases: u32) -> TestRunner {
     TestRunner::new(Config {
-        cases: CASES,
-        max_global_rejects: CASES,
+        cases,
+        max_global_rejects: cases,
         failure_persistence: None,
         ..Config::default()
     })
@@ -35,6 +33,7 @@ pub fn runner() -> TestRunner {
 /// and skipped, so that it does not hide what a test file tests. One count per test binary.
 static REFUSED: AtomicUsize = AtomicUsize::new(0);
 
+/// The predictors of `game` up to `t_max`; data they refuse reject the case and are counted.
 pub fn predictors(game: &Game, t_max: usize) -> Result<Predictors, TestCaseError> {
     predictors_for_horizon(&game.data, game.t_ini, t_max, &RankOptions::default())
         .map(|(p, _)| p)
