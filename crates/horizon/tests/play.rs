@@ -17,16 +17,14 @@ mod common;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ddgame_game::{Game, System};
-use ddgame_hankel::{
-    hankel_transposed, predictors_for_horizon, Predictors, RankOptions, RowLayout,
-};
+use ddgame_hankel::{hankel_transposed, Predictors, RowLayout};
 use ddgame_horizon::{play, sweep, HorizonError, Play, RecedingHorizon, SweepOptions};
 use ddgame_testkit::{paper_game, random_game, GameShape};
 use faer::{Col, ColRef};
 use proptest::prelude::*;
+use proptest::test_runner::TestCaseError;
 
 use common::{constant_shapes, finish, predictors, runner};
-use proptest::test_runner::TestCaseError;
 
 /// Cases per property, and the rejections allowed.
 const CASES: u32 = 32;
@@ -272,8 +270,7 @@ fn the_true_system_under_the_controller_follows_the_predicted_trajectory() {
 fn a_divergent_closed_loop_is_reported_without_panicking() {
     // The paper's example: the T = 1 closed loop diverges (Figure 2 starts above the plot).
     let game = paper_game(500, 1);
-    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, 3, &RankOptions::default())
-        .expect("the paper's data are rich");
+    let pred = predictors(&game, 3).expect("the paper's data are rich");
     let z0 = game.initial.stacked();
     for steps in [10, 1000, 5000] {
         let pl = play(&pred, game.costs(), z0.as_ref(), &[1, 1], steps, 1e12).expect("play");
@@ -317,8 +314,7 @@ fn a_divergent_closed_loop_is_reported_without_panicking() {
 #[test]
 fn bad_horizons_and_windows_are_named_errors() {
     let game = paper_game(500, 1);
-    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, 3, &RankOptions::default())
-        .expect("the paper's data are rich");
+    let pred = predictors(&game, 3).expect("the paper's data are rich");
     let z0 = game.initial.stacked();
     let costs = game.costs();
     for horizons in [vec![1], vec![1, 1, 1], vec![0, 1], vec![1, 4]] {

@@ -21,9 +21,9 @@ use ddgame_horizon::{
 use ddgame_testkit::{game_shapes, random_game, GameShape};
 use faer::{Col, ColRef};
 use proptest::prelude::*;
+use proptest::test_runner::TestCaseError;
 
 use common::{constant_shapes, finish, predictors, runner};
-use proptest::test_runner::TestCaseError;
 
 /// Gains of the two methods agree to GAIN_FACTOR·ε·κ_past·max(1, ‖K‖, ‖L‖) (entrywise maxima),
 /// relative to max(1, largest entry). Over 20 000 random shapes (about 90 000 horizons) the
