@@ -1,6 +1,6 @@
 //! Algorithm 1: the backward recursion (1-1)–(1-5), allocation-free per solve.
 
-use ddgame_game::{mat_to_rows, Costs};
+use ddgame_game::{input_offsets, mat_to_rows, Costs};
 use ddgame_hankel::Predictors;
 use ddgame_pinv::StageInverse;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
@@ -181,16 +181,7 @@ impl Solver {
         let p = dims.outputs;
         let n = dims.inputs.len();
         let d_max = dims.d(dims.t_max + 1);
-        let mut acc = 0;
-        let offsets = dims
-            .inputs
-            .iter()
-            .map(|&mi| {
-                let o = acc;
-                acc += mi;
-                o
-            })
-            .collect();
+        let offsets = input_offsets(dims.inputs.iter().copied());
 
         Solver {
             offsets,
@@ -305,16 +296,12 @@ impl Solver {
                 pred.t_ini()
             )));
         }
-        for (i, pl) in costs.players.iter().enumerate() {
-            if let Some(stages) = pl.reference.stages() {
-                if stages < horizon {
-                    return Err(BackwardError::ReferenceTooShort {
-                        player: i,
-                        stages,
-                        horizon,
-                    });
-                }
-            }
+        if let Some((player, stages)) = costs.short_reference(horizon) {
+            return Err(BackwardError::ReferenceTooShort {
+                player,
+                stages,
+                horizon,
+            });
         }
         Ok(())
     }

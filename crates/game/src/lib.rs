@@ -179,7 +179,7 @@ impl Game {
 
     /// Offset of each player's inputs within u_t (player order).
     pub fn input_offsets(&self) -> Vec<usize> {
-        offsets(self.players.iter().map(|p| p.inputs))
+        input_offsets(self.players.iter().map(|p| p.inputs))
     }
 
     /// The cost part of the game, shared by the data-driven solver and the oracle.
@@ -205,7 +205,18 @@ impl Costs<'_> {
 
     /// Offset of each player's inputs within u_t.
     pub fn input_offsets(&self) -> Vec<usize> {
-        offsets(self.players.iter().map(|p| p.inputs))
+        input_offsets(self.players.iter().map(|p| p.inputs))
+    }
+
+    /// The first player whose per-stage reference covers fewer than `horizon` stages, as
+    /// (player, stages it covers); `None` when every reference reaches the horizon.
+    pub fn short_reference(&self, horizon: usize) -> Option<(usize, usize)> {
+        self.players.iter().enumerate().find_map(|(i, p)| {
+            p.reference
+                .stages()
+                .filter(|&stages| stages < horizon)
+                .map(|stages| (i, stages))
+        })
     }
 
     /// True when every reference is constant.
@@ -216,13 +227,56 @@ impl Costs<'_> {
     }
 }
 
-fn offsets(sizes: impl Iterator<Item = usize>) -> Vec<usize> {
+/// Offset of each player's inputs within u_t, from the players' input counts m_i in order:
+/// (0, m_1, m_1 + m_2, …).
+pub fn input_offsets(inputs: impl IntoIterator<Item = usize>) -> Vec<usize> {
     let mut acc = 0;
-    sizes
+    inputs
+        .into_iter()
         .map(|s| {
             let o = acc;
             acc += s;
             o
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn player(inputs: usize, reference: Reference) -> Player {
+        Player {
+            name: String::new(),
+            inputs,
+            q: Mat::identity(1, 1),
+            r: vec![Mat::identity(1, 1)],
+            discount: 1.0,
+            reference,
+        }
+    }
+
+    #[test]
+    fn offsets_follow_the_players_input_counts() {
+        assert_eq!(input_offsets([2, 1, 3]), vec![0, 2, 3]);
+        assert_eq!(input_offsets([]), Vec::<usize>::new());
+        let players = [
+            player(2, Reference::Constant(Col::zeros(1))),
+            player(1, Reference::Constant(Col::zeros(1))),
+        ];
+        assert_eq!(Costs { players: &players }.input_offsets(), vec![0, 2]);
+    }
+
+    #[test]
+    fn short_reference_names_the_first_player_that_ends_before_the_horizon() {
+        let players = [
+            player(1, Reference::Constant(Col::zeros(1))),
+            player(1, Reference::PerStage(Mat::zeros(1, 5))),
+            player(1, Reference::PerStage(Mat::zeros(1, 3))),
+        ];
+        let costs = Costs { players: &players };
+        assert_eq!(costs.short_reference(3), None);
+        assert_eq!(costs.short_reference(4), Some((2, 3)));
+        assert_eq!(costs.short_reference(6), Some((1, 5)));
+    }
 }

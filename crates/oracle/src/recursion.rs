@@ -1,6 +1,6 @@
 //! The coupled Riccati recursion of the known-dynamics game (design notes §3).
 
-use ddgame_game::{mat_to_rows, Costs, Rows, System};
+use ddgame_game::{input_offsets, mat_to_rows, Costs, Rows, System};
 use ddgame_pinv::StageInverse;
 use faer::linalg::matmul::matmul;
 use faer::reborrow::*;
@@ -131,15 +131,7 @@ impl Recursion {
         let (n, p) = (sys.a.nrows(), sys.c.nrows());
         let m: usize = inputs.iter().sum();
         let np = inputs.len();
-        let mut acc = 0;
-        let offsets = inputs
-            .iter()
-            .map(|&mi| {
-                let o = acc;
-                acc += mi;
-                o
-            })
-            .collect();
+        let offsets = input_offsets(inputs.iter().copied());
 
         Recursion {
             n,
@@ -545,16 +537,12 @@ pub fn finite_horizon(
     max_condition: f64,
 ) -> Result<KnownFinite, OracleError> {
     check(sys, costs)?;
-    for (i, pl) in costs.players.iter().enumerate() {
-        if let Some(stages) = pl.reference.stages() {
-            if stages < horizon {
-                return Err(OracleError::ReferenceTooShort {
-                    player: i,
-                    stages,
-                    horizon,
-                });
-            }
-        }
+    if let Some((player, stages)) = costs.short_reference(horizon) {
+        return Err(OracleError::ReferenceTooShort {
+            player,
+            stages,
+            horizon,
+        });
     }
     let inputs: Vec<usize> = costs.players.iter().map(|pl| pl.inputs).collect();
     let mut rec = Recursion::new(sys, &inputs, max_condition);
