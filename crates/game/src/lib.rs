@@ -219,11 +219,16 @@ impl Costs<'_> {
         })
     }
 
-    /// True when every reference is constant.
-    pub fn constant_references(&self) -> bool {
+    /// The first player whose reference varies with the stage; `None` when all are constant.
+    pub fn varying_reference(&self) -> Option<usize> {
         self.players
             .iter()
-            .all(|p| p.reference.constant().is_some())
+            .position(|p| p.reference.constant().is_none())
+    }
+
+    /// True when every reference is constant.
+    pub fn constant_references(&self) -> bool {
+        self.varying_reference().is_none()
     }
 }
 
@@ -278,5 +283,14 @@ mod tests {
         assert_eq!(costs.short_reference(3), None);
         assert_eq!(costs.short_reference(4), Some((2, 3)));
         assert_eq!(costs.short_reference(6), Some((1, 5)));
+        assert_eq!(costs.varying_reference(), Some(1));
+        assert!(!costs.constant_references());
+        assert_eq!(
+            Costs {
+                players: &players[..1]
+            }
+            .varying_reference(),
+            None
+        );
     }
 }

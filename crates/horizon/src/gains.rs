@@ -87,11 +87,7 @@ impl FirstStageGains {
 }
 
 fn constant_references(costs: Costs<'_>) -> Result<(), HorizonError> {
-    match costs
-        .players
-        .iter()
-        .position(|p| p.reference.constant().is_none())
-    {
+    match costs.varying_reference() {
         Some(i) => Err(HorizonError::VaryingReference(i)),
         None => Ok(()),
     }

@@ -589,11 +589,7 @@ pub fn infinite_horizon(
     opts: InfiniteOptions,
 ) -> Result<KnownInfinite, OracleError> {
     check(sys, costs)?;
-    if let Some(i) = costs
-        .players
-        .iter()
-        .position(|pl| pl.reference.constant().is_none())
-    {
+    if let Some(i) = costs.varying_reference() {
         return Err(OracleError::VaryingReference(i));
     }
     let inputs: Vec<usize> = costs.players.iter().map(|pl| pl.inputs).collect();
