@@ -3,6 +3,7 @@
 use ddgame_game::{input_offsets, mat_to_rows, Costs};
 use ddgame_hankel::Predictors;
 use ddgame_pinv::StageInverse;
+use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::reborrow::*;
 use faer::{Accum, Col, ColRef, Mat, MatMut, MatRef, Par};
@@ -36,9 +37,10 @@ impl Dims {
         self.t_ini * (self.m() + self.outputs) + (t - 1) * self.m()
     }
 
-    /// The f64 elements a [`Solver`] of these sizes holds: N·d_max² for the P^i, the gains
-    /// m·Σ_t d_{t−1}, and O((p + m)·d_max) scratch. Computed without overflow, so that a caller
-    /// can refuse absurd sizes before [`Solver::new`] allocates them.
+    /// The f64 elements a [`Solver`] of these sizes holds with the default
+    /// [`SolverSettings::deferred_stages`]: N·d_max² for the P^i, the gains m·Σ_t d_{t−1}, the
+    /// gathered factors 2N·b(p + 2m)·d_max, and O((p + m)·d_max) scratch. Computed without
+    /// overflow, so that a caller can refuse absurd sizes before [`Solver::new`] allocates them.
     pub fn elements(&self) -> u128 {
         let (m, p, n) = (
             self.m() as u128,
@@ -49,7 +51,9 @@ impl Dims {
         let t = self.t_max as u128;
         let d_max = d0 + t * m;
         let gains = m * (t * d0 + m * t * t.saturating_sub(1) / 2);
-        n * d_max * d_max + gains + (2 * (p + 2 * m) + n + 2 * m + 4) * (d_max + 1)
+        let k = p + 2 * m;
+        let gathered = 2 * n * deferred_stages(None, k as usize) as u128 * k * d_max;
+        n * d_max * d_max + gains + gathered + (2 * k + n + 2 * m + 4) * (d_max + 1)
     }
 }
 
@@ -63,6 +67,11 @@ pub struct SolverSettings {
     /// when horizons run in parallel; a single large game may use `Par::rayon(0)`.
     #[serde(skip, default = "seq")]
     pub par: Par,
+    /// Stages whose P^i updates are gathered into one product (see [`Solver`]), 1…8; `None`
+    /// picks ⌊48 / (p + 2m)⌋, so that the gathered product has inner size up to 48; 1 updates
+    /// every stage on its own.
+    #[serde(default)]
+    pub deferred_stages: Option<usize>,
 }
 
 fn seq() -> Par {
@@ -74,6 +83,7 @@ impl Default for SolverSettings {
         SolverSettings {
             max_condition: 1e12,
             par: Par::Seq,
+            deferred_stages: None,
         }
     }
 }
@@ -124,7 +134,7 @@ pub fn solve_flops(dims: &Dims, horizon: usize) -> f64 {
 /// 4. Per player, with M^i = R^i + δ_i P^i_22 (R^i = blockdiag_j R^{ij}) and
 ///    Z^i = ½ M^i K_t + δ_i P^i_21:
 ///    P^i_t = δ_i P^i_11 + Ĝᵀ Q^i Ĝ + K_tᵀ Z^i + Z^{iᵀ} K_t (eq. 1-3), only its upper triangle,
-///    in place over P^i_11 (one triangular product of inner size p + 2m);
+///    in place over P^i_11 (a product of inner size p + 2m, gathered over a few stages: below);
 ///    S^i_t = δ_i(S^i_1 + P^i_12 L_t) + Ĝᵀ Q^i e^i + K_tᵀ (M^i L_t + δ_i S^i_2) (eq. 1-4);
 ///    w^i_t = ½ e^{iᵀ}Q^i e^i + ½ L_tᵀ M^i L_t + δ_i L_tᵀ S^i_2 + δ_i w^i_{t+1} (eq. 1-5),
 ///    with e^i = G_{t,u} L_t − l^i_t.
@@ -134,17 +144,24 @@ pub fn solve_flops(dims: &Dims, horizon: usize) -> f64 {
 /// (d × m); the factors of the P update are [Ĝᵀ | K_tᵀ | Zᵀ] and [(Q^iĜ)ᵀ | Zᵀ | K_tᵀ]
 /// (d × (p + 2m)); G_t comes as G_tᵀ from the predictors.
 ///
+/// Gathered updates: a stage reads only the last m columns of P^i_{t+1}, so the updates of a
+/// block of b consecutive stages (b = ⌊48 / (p + 2m)⌋, at most 8, or
+/// [`SolverSettings::deferred_stages`]) reach the columns the block still reads at once and the
+/// rest of the triangle in one product of inner size b(p + 2m) at the block's end: the same flops,
+/// with the triangle read and written once per block instead of once per stage (`Deferred`).
+///
 /// Cost per stage: N(p + 2m)d² + O(N(p² + m²)d) flops ([`solve_flops`]), so O(N(p+m)T³m²)
 /// per solve. Memory: one d_max × d_max matrix per player (P is updated in place, so no second
-/// buffer is needed), the gains of every stage, and O((p + m)d_max) scratch. Nothing of size
-/// T² × d² is ever held.
+/// buffer is needed), the gains of every stage, 2b(p + 2m)·d_max per player for the gathered
+/// factors, and O((p + m)d_max) scratch. Nothing of size T² × d² is ever held.
 pub struct Solver {
     dims: Dims,
     offsets: Vec<usize>,
     settings: SolverSettings,
     /// Upper triangle of P^i up to a factor: P^i = scale_i · p[i] (the leading d_t × d_t block
-    /// is live). The factor carries the discount δ_i of each stage, so that the update
-    /// P^i_t = δ_i P^i_11 + (product) never needs a separate pass over the triangle.
+    /// is live, with updates of the current block pending in `deferred`; entries below the
+    /// diagonal are scratch). The factor carries the discount δ_i of each stage, so that the
+    /// update P^i_t = δ_i P^i_11 + (product) never needs a separate pass over the triangle.
     p: Vec<Mat<f64>>,
     scale: Vec<f64>,
     s: Vec<Col<f64>>,
@@ -164,6 +181,8 @@ pub struct Solver {
     /// [Ĝᵀ | Kᵀ | Zᵀ] and [(QĜ)ᵀ | Zᵀ | Kᵀ] (d_max × (p + 2m)): the factors of the P update.
     left: Mat<f64>,
     right: Mat<f64>,
+    /// The P^i updates of the current block of stages, gathered.
+    deferred: Deferred,
     m_i: Mat<f64>,
     gul: Col<f64>,
     e: Col<f64>,
@@ -182,6 +201,7 @@ impl Solver {
         let n = dims.inputs.len();
         let d_max = dims.d(dims.t_max + 1);
         let offsets = input_offsets(dims.inputs.iter().copied());
+        let k = p + 2 * m;
 
         Solver {
             offsets,
@@ -198,8 +218,9 @@ impl Solver {
             inv: StageInverse::new(m),
             rhs_k: Mat::zeros(d_max, m),
             rhs_l: Col::zeros(m),
-            left: Mat::zeros(d_max, p + 2 * m),
-            right: Mat::zeros(d_max, p + 2 * m),
+            left: Mat::zeros(d_max, k),
+            right: Mat::zeros(d_max, k),
+            deferred: Deferred::new(n, d_max, k, settings.deferred_stages),
             m_i: Mat::zeros(m, m),
             gul: Col::zeros(p),
             e: Col::zeros(p),
@@ -237,7 +258,9 @@ impl Solver {
             max_condition: 0.0,
             worst_stage: horizon,
         };
+        self.deferred.restart();
         for t in (1..=horizon).rev() {
+            self.deferred.enter_stage(&self.dims, t, horizon);
             let kappa = run_stage(self, pred, costs, t, t == horizon)?;
             if kappa > info.max_condition {
                 info.max_condition = kappa;
@@ -604,35 +627,179 @@ fn run_stage(
 
         // P^i_t = δ P_11 + upper([Ĝᵀ | Kᵀ | Zᵀ] [(QĜ)ᵀ | Zᵀ | Kᵀ]ᵀ) (eq. 1-3), in place.
         // With P^i_{t+1} = scale · stored, P^i_t = (δ scale) · (stored_11 + product /
-        // (δ scale)): one triangular product accumulates into the stored triangle and the
-        // factor takes δ, so the triangle is never rescaled in a separate pass. At t = T
-        // (P_{T+1} = 0) the product replaces the triangle. Should the factor leave
-        // [2^-500, 2^500], the triangle absorbs it once.
-        let mut p11 = solver.p[i].get_mut(..d, ..d);
-        let (accum, alpha) = if last {
+        // (δ scale)): the product's right factor takes 1/(δ scale) and the factor takes δ, so
+        // the triangle is never rescaled in a separate pass. At t = T (P_{T+1} = 0) the
+        // product replaces the triangle. Should the factor leave [2^-500, 2^500], the stored
+        // values absorb it once.
+        let alpha = if last {
             solver.scale[i] = 1.0;
-            (Accum::Replace, 1.0)
+            1.0
         } else if (SCALE_MIN..=SCALE_MAX).contains(&dp) {
             solver.scale[i] = dp;
-            (Accum::Add, 1.0 / dp)
+            1.0 / dp
         } else {
-            scale_upper(p11.rb_mut(), dp);
+            solver.deferred.absorb(i, solver.p[i].as_mut(), d, dp);
             solver.scale[i] = 1.0;
-            (Accum::Add, 1.0)
+            1.0
         };
-        triangular::matmul(
-            p11,
-            BlockStructure::TriangularUpper,
-            accum,
-            solver.left.get(..d, ..),
-            BlockStructure::Rectangular,
-            solver.right.get(..d, ..).transpose(),
-            BlockStructure::Rectangular,
+        solver.deferred.update(
+            i,
+            solver.p[i].as_mut(),
+            (solver.left.get(..d, ..), solver.right.get(..d, ..)),
+            t,
+            last,
             alpha,
             par,
         );
     }
     Ok(kappa)
+}
+
+/// The P^i updates of a block of consecutive stages, gathered into one product.
+///
+/// Stage t's update U^i_t = [Ĝᵀ | Kᵀ | Zᵀ][(QĜ)ᵀ | Zᵀ | Kᵀ]ᵀ has inner size k = p + 2m, and
+/// a triangular product of inner size 6 reads and writes the whole triangle for few flops. For a
+/// block of stages t0 ≥ t ≥ t_end, only the columns d_{t_end−1}..d_{t0} of P^i are read inside
+/// the block (the last m columns of each P^i_{t+1}), so each stage updates those columns at once
+/// (a d × k × (d − a_dim) product) and keeps its factors; the block's last stage then adds the
+/// updates of all its stages to the leading a_dim = d_{t_end−1} triangle in one triangular
+/// product of inner size (stages)·k. Every entry gets the same terms as stage by stage, in
+/// another order. Memory: 2·d_max·(stages)·k f64 per player.
+struct Deferred {
+    /// Per player, the factors of the block's stages so far, side by side (d_max × stages·k);
+    /// the right ones carry their stage's 1/(δ scale).
+    lcat: Vec<Mat<f64>>,
+    rcat: Vec<Mat<f64>>,
+    /// Per player, the block's stages whose update of the leading triangle is pending, and
+    /// whether that triangle holds values yet (not before the solve's first block is added).
+    pending: Vec<usize>,
+    fresh: Vec<bool>,
+    /// Stages per block, the current block's last stage, and d_{block_end − 1}.
+    block: usize,
+    block_end: usize,
+    a_dim: usize,
+}
+
+impl Deferred {
+    fn new(players: usize, d_max: usize, k: usize, asked: Option<usize>) -> Deferred {
+        let block = deferred_stages(asked, k);
+        Deferred {
+            lcat: (0..players).map(|_| Mat::zeros(d_max, block * k)).collect(),
+            rcat: (0..players).map(|_| Mat::zeros(d_max, block * k)).collect(),
+            pending: vec![0; players],
+            fresh: vec![true; players],
+            block,
+            block_end: 0,
+            a_dim: 0,
+        }
+    }
+
+    /// A new solve: nothing pending, no triangle yet.
+    fn restart(&mut self) {
+        self.pending.fill(0);
+        self.fresh.fill(true);
+    }
+
+    /// Opens a block at t = T and after each block's last stage.
+    fn enter_stage(&mut self, dims: &Dims, t: usize, horizon: usize) {
+        if t == horizon || t + 1 == self.block_end {
+            self.block_end = (t + 1).saturating_sub(self.block).max(1);
+            self.a_dim = dims.d(self.block_end);
+        }
+    }
+
+    /// Stage t's update of player i's P^i (d = d_{t−1}) from its factors `lr` (d × k each);
+    /// `alpha` scales the right one (the factor of `Solver::scale`), and at t = T the update
+    /// replaces what P^i held. Allocates nothing; O(kd) besides the two products.
+    #[allow(clippy::too_many_arguments)]
+    fn update(
+        &mut self,
+        i: usize,
+        mut p: MatMut<'_, f64>,
+        (left, right): (MatRef<'_, f64>, MatRef<'_, f64>),
+        t: usize,
+        last: bool,
+        alpha: f64,
+        par: Par,
+    ) {
+        let (d, k) = left.shape();
+        if self.block == 1 {
+            // Nothing to gather: the stage's own product, with `alpha` folded in.
+            triangular::matmul(
+                p.get_mut(..d, ..d),
+                BlockStructure::TriangularUpper,
+                if last { Accum::Replace } else { Accum::Add },
+                left,
+                BlockStructure::Rectangular,
+                right.transpose(),
+                BlockStructure::Rectangular,
+                alpha,
+                par,
+            );
+            self.fresh[i] = false;
+            return;
+        }
+        let a_dim = self.a_dim;
+        let slot = self.pending[i];
+        let cols = slot * k..(slot + 1) * k;
+        self.lcat[i].get_mut(..d, cols.clone()).copy_from(left);
+        for c in 0..k {
+            let dst = col_slice_mut(self.rcat[i].as_mut(), slot * k + c, d);
+            dst.iter_mut()
+                .zip(col_slice(right, c, d))
+                .for_each(|(y, x)| *y = alpha * x);
+        }
+        if d > a_dim {
+            matmul(
+                p.rb_mut().get_mut(..d, a_dim..d),
+                if last { Accum::Replace } else { Accum::Add },
+                self.lcat[i].get(..d, cols.clone()),
+                self.rcat[i].get(a_dim..d, cols).transpose(),
+                1.0,
+                par,
+            );
+        }
+        if t == self.block_end {
+            let n = (slot + 1) * k;
+            triangular::matmul(
+                p.get_mut(..a_dim, ..a_dim),
+                BlockStructure::TriangularUpper,
+                if self.fresh[i] {
+                    Accum::Replace
+                } else {
+                    Accum::Add
+                },
+                self.lcat[i].get(..a_dim, ..n),
+                BlockStructure::Rectangular,
+                self.rcat[i].get(..a_dim, ..n).transpose(),
+                BlockStructure::Rectangular,
+                1.0,
+                par,
+            );
+            self.pending[i] = 0;
+            self.fresh[i] = false;
+        } else {
+            self.pending[i] = slot + 1;
+        }
+    }
+
+    /// Multiplies what player i's P^i_{t+1} is stored as, before stage t's update (d = d_{t−1}),
+    /// by `by`: the live upper triangle (rows ..=c of the columns c < d, the leading a_dim
+    /// columns only once they hold values) and the right factors still pending.
+    fn absorb(&mut self, i: usize, mut p: MatMut<'_, f64>, d: usize, by: f64) {
+        let from = if self.fresh[i] { self.a_dim } else { 0 };
+        for c in from..d {
+            col_slice_mut(p.rb_mut(), c, c + 1)
+                .iter_mut()
+                .for_each(|x| *x *= by);
+        }
+        let k = self.rcat[i].ncols() / self.block;
+        for c in 0..self.pending[i] * k {
+            col_slice_mut(self.rcat[i].as_mut(), c, self.a_dim)
+                .iter_mut()
+                .for_each(|x| *x *= by);
+        }
+    }
 }
 
 /// Entry (r, c) of a symmetric matrix kept as its upper triangle.
@@ -645,19 +812,26 @@ fn sym(a: MatRef<'_, f64>, r: usize, c: usize) -> f64 {
     }
 }
 
+/// Stages per deferred block: as asked, or ⌊[`DEFERRED_INNER`] / k⌋ for updates of inner size
+/// k = p + 2m; either way 1…[`MAX_DEFERRED`].
+fn deferred_stages(asked: Option<usize>, k: usize) -> usize {
+    asked
+        .unwrap_or(DEFERRED_INNER / k.max(1))
+        .clamp(1, MAX_DEFERRED)
+}
+
+/// Inner size the gathered product of a block aims at. faer's triangular product of d × 6 × d
+/// runs at about 8 GFLOP/s for d = 80…200, of inner size 24 at about 18 and of 48 at about 21
+/// (one core, 2026-12-17), since the triangle is read and written once per product. Measured
+/// per block size on whole solves: paper game (k = 6) best at 6–8 stages, the large game
+/// (k = 20) at 2–3, the N = 16 grid game (k = 34) at 1 (2 is 1.11× slower).
+const DEFERRED_INNER: usize = 48;
+const MAX_DEFERRED: usize = 8;
+
 /// Range of the factor `scale_i` of the stored P^i (2^-500 … 2^500): far from under- and
 /// overflow of f64 for anything the triangle holds.
 const SCALE_MIN: f64 = 3.054936363499605e-151;
 const SCALE_MAX: f64 = 3.273390607896142e150;
-
-/// Multiplies the upper triangle by `by`.
-fn scale_upper(mut a: MatMut<'_, f64>, by: f64) {
-    for c in 0..a.ncols() {
-        col_slice_mut(a.rb_mut(), c, c + 1)
-            .iter_mut()
-            .for_each(|x| *x *= by);
-    }
-}
 
 /// The first `len` entries of column `c` (every column of a `Mat` has unit stride).
 #[inline(always)]

@@ -25,7 +25,10 @@ mod common;
 
 use std::cell::Cell;
 
-use common::{data_condition, oracle_reason, predictors, solve, solve_with, EPS, MAX_GAIN};
+use common::{
+    data_condition, long_shapes, oracle_reason, predictors, solve, solve_with, tiny_discount_game,
+    EPS, MAX_GAIN,
+};
 use ddgame_backward::BackwardError;
 use ddgame_game::{mat_from_rows, Game, InitialWindow, Player, Reference, Trajectory};
 use ddgame_oracle::{finite_horizon, infinite_horizon, Dynamics, InfiniteOptions, OracleError};
@@ -157,6 +160,15 @@ fn data_driven_and_known_equilibria_coincide() {
     assert!(
         4 * discounted.get() >= counts.ran && 4 * (counts.ran - discounted.get()) >= counts.ran
     );
+}
+
+/// The same relations with every discount 1e-40 and horizons 6–20 (`tiny_discount_game`).
+#[test]
+fn tiny_discounts_give_the_known_equilibrium() {
+    run_counted("theorem1, δ = 1e-40", 48, 0.5, long_shapes(), |shape| {
+        let rg = tiny_discount_game(&shape);
+        compare_with_oracle(&rg.game, rg.horizon)
+    });
 }
 
 /// Theorem 1 (i) includes "the same set of FNEs, including when it is empty": with the cross

@@ -6,7 +6,9 @@ use ddgame_backward::{BackwardError, Dims, Solver, SolverSettings};
 use ddgame_game::{Game, System};
 use ddgame_hankel::{predictors_for_horizon, Predictors, RankOptions};
 use ddgame_oracle::OracleError;
+use ddgame_testkit::{game_shapes, random_game, GameShape, RandomGame};
 use faer::{Col, ColRef, Mat};
+use proptest::prelude::*;
 
 pub const EPS: f64 = f64::EPSILON;
 
@@ -176,4 +178,20 @@ pub fn deviation_response(
         inputs.push(du);
     }
     (du_out, dy_out)
+}
+
+/// Random game shapes with horizons 6–20, for [`tiny_discount_game`].
+pub fn long_shapes() -> impl Strategy<Value = GameShape> {
+    game_shapes(20).prop_filter("several stages", |s| s.horizon >= 6)
+}
+
+/// The random game of `shape` with every discount 1e-40: the factor Algorithm 1's stored
+/// triangles carry (the product of the discounts so far) leaves [2^-500, 2^500] every few
+/// stages and must be absorbed by the stored values, also while gathered updates are pending.
+pub fn tiny_discount_game(shape: &GameShape) -> RandomGame {
+    let mut rg = random_game(shape);
+    for pl in &mut rg.game.players {
+        pl.discount = 1e-40;
+    }
+    rg
 }
