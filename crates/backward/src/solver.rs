@@ -178,9 +178,10 @@ pub struct Solver {
     /// g̃_tᵀ (d × m) and g̃'_t.
     rhs_k: Mat<f64>,
     rhs_l: Col<f64>,
-    /// [Ĝᵀ | Kᵀ | Zᵀ] and [(QĜ)ᵀ | Zᵀ | Kᵀ] (d_max × (p + 2m)): the factors of the P update.
+    /// [Ĝᵀ | K_tᵀ] (d_max × (p + m)), shared by the players' factors of the P update, and
+    /// αQ^i (p × p) for the right one.
     left: Mat<f64>,
-    right: Mat<f64>,
+    qa: Mat<f64>,
     /// The P^i updates of the current block of stages, gathered.
     deferred: Deferred,
     m_i: Mat<f64>,
@@ -218,8 +219,8 @@ impl Solver {
             inv: StageInverse::new(m),
             rhs_k: Mat::zeros(d_max, m),
             rhs_l: Col::zeros(m),
-            left: Mat::zeros(d_max, k),
-            right: Mat::zeros(d_max, k),
+            left: Mat::zeros(d_max, p + m),
+            qa: Mat::zeros(p, p),
             deferred: Deferred::new(n, d_max, k, settings.deferred_stages),
             m_i: Mat::zeros(m, m),
             gul: Col::zeros(p),
@@ -506,8 +507,7 @@ fn run_stage(
             limit: solver.settings.max_condition,
         });
     }
-    let (mut ghat_t, rest) = solver.left.get_mut(..d, ..).split_at_col_mut(p);
-    let (mut k_left, _) = rest.split_at_col_mut(m);
+    let (mut ghat_t, mut k_left) = solver.left.get_mut(..d, ..).split_at_col_mut(p);
     let inv = solver.inv.inverse();
     combine_columns(
         k_left.rb_mut(),
@@ -519,10 +519,6 @@ fn run_stage(
         solver.l[(r, t - 1)] = (0..m).map(|c| inv[(r, c)] * solver.rhs_l[c]).sum();
     }
     solver.kt[t - 1].copy_from(k_left.rb());
-    solver
-        .right
-        .get_mut(..d, p + m..p + 2 * m)
-        .copy_from(k_left.rb());
     let l_t = solver.l.col(t - 1);
 
     // 3. Ĝᵀ = G_Iᵀ + K_tᵀ G_uᵀ into the first p columns of the left factor; G_u L_t.
@@ -600,12 +596,28 @@ fn run_stage(
             }
         }
 
-        // Zᵀ = ½ Kᵀ M + δ P_12 into the last m columns of the left factor and the middle
-        // ones of the right; (QĜ)ᵀ = Ĝᵀ Q into the first p columns of the right one.
+        // P^i_t = δ P_11 + upper([Ĝᵀ | Kᵀ | Zᵀ] [(QĜ)ᵀ | Zᵀ | Kᵀ]ᵀ) (eq. 1-3), in place.
+        // With P^i_{t+1} = scale · stored, P^i_t = (δ scale) · (stored_11 + product /
+        // (δ scale)): the right factor takes 1/(δ scale) and the factor takes δ, so the
+        // triangle is never rescaled in a separate pass. At t = T (P_{T+1} = 0) the product
+        // replaces the triangle. Should the factor leave [2^-500, 2^500], the stored values
+        // absorb it once (after Z has read P_12).
+        let (alpha, absorb) = if last {
+            (1.0, false)
+        } else if (SCALE_MIN..=SCALE_MAX).contains(&dp) {
+            (1.0 / dp, false)
+        } else {
+            (1.0, true)
+        };
+        solver.scale[i] = if last || absorb { 1.0 } else { dp };
+        // The factors go straight into the block's slot: [Ĝᵀ | Kᵀ] and
+        // Zᵀ = ½ Kᵀ M + δ P_12 on the left; α(QĜ)ᵀ, αZᵀ, αKᵀ on the right.
         {
-            let (head, mut zt) = solver.left.get_mut(..d, ..).split_at_col_mut(p + m);
+            let head = solver.left.get(..d, ..);
+            let (mut left, mut right) = solver.deferred.slot(i, d);
+            left.rb_mut().get_mut(.., ..p + m).copy_from(head);
             for c in 0..m {
-                let z = col_slice_mut(zt.rb_mut(), c, d);
+                let z = col_slice_mut(left.rb_mut(), p + m + c, d);
                 if last {
                     z.fill(0.0);
                 } else {
@@ -613,44 +625,37 @@ fn run_stage(
                     z.iter_mut().for_each(|x| *x *= dp);
                 }
                 for r in 0..m {
-                    axpy(z, 0.5 * solver.m_i[(r, c)], col_slice(head.rb(), p + r, d));
+                    axpy(z, 0.5 * solver.m_i[(r, c)], col_slice(head, p + r, d));
+                }
+                scaled_copy(
+                    col_slice_mut(right.rb_mut(), p + c, d),
+                    alpha,
+                    col_slice(left.rb(), p + m + c, d),
+                );
+                scaled_copy(
+                    col_slice_mut(right.rb_mut(), p + m + c, d),
+                    alpha,
+                    col_slice(head, p + c, d),
+                );
+            }
+            for b in 0..p {
+                for a in 0..p {
+                    solver.qa[(a, b)] = alpha * pl.q[(a, b)];
                 }
             }
-            solver.right.get_mut(..d, p..p + m).copy_from(zt.rb());
             combine_columns(
-                solver.right.get_mut(..d, ..p),
-                head.rb().get(.., ..p),
-                pl.q.as_ref(),
+                right.get_mut(.., ..p),
+                head.get(.., ..p),
+                solver.qa.as_ref(),
                 false,
             );
         }
-
-        // P^i_t = δ P_11 + upper([Ĝᵀ | Kᵀ | Zᵀ] [(QĜ)ᵀ | Zᵀ | Kᵀ]ᵀ) (eq. 1-3), in place.
-        // With P^i_{t+1} = scale · stored, P^i_t = (δ scale) · (stored_11 + product /
-        // (δ scale)): the product's right factor takes 1/(δ scale) and the factor takes δ, so
-        // the triangle is never rescaled in a separate pass. At t = T (P_{T+1} = 0) the
-        // product replaces the triangle. Should the factor leave [2^-500, 2^500], the stored
-        // values absorb it once.
-        let alpha = if last {
-            solver.scale[i] = 1.0;
-            1.0
-        } else if (SCALE_MIN..=SCALE_MAX).contains(&dp) {
-            solver.scale[i] = dp;
-            1.0 / dp
-        } else {
+        if absorb {
             solver.deferred.absorb(i, solver.p[i].as_mut(), d, dp);
-            solver.scale[i] = 1.0;
-            1.0
-        };
-        solver.deferred.update(
-            i,
-            solver.p[i].as_mut(),
-            (solver.left.get(..d, ..), solver.right.get(..d, ..)),
-            t,
-            last,
-            alpha,
-            par,
-        );
+        }
+        solver
+            .deferred
+            .update(i, solver.p[i].as_mut(), d, t, last, par);
     }
     Ok(kappa)
 }
@@ -674,6 +679,8 @@ struct Deferred {
     /// whether that triangle holds values yet (not before the solve's first block is added).
     pending: Vec<usize>,
     fresh: Vec<bool>,
+    /// k = p + 2m, the columns of one stage's factors.
+    k: usize,
     /// Stages per block, the current block's last stage, and d_{block_end − 1}.
     block: usize,
     block_end: usize,
@@ -688,6 +695,7 @@ impl Deferred {
             rcat: (0..players).map(|_| Mat::zeros(d_max, block * k)).collect(),
             pending: vec![0; players],
             fresh: vec![true; players],
+            k,
             block,
             block_end: 0,
             a_dim: 0,
@@ -708,47 +716,30 @@ impl Deferred {
         }
     }
 
-    /// Stage t's update of player i's P^i (d = d_{t−1}) from its factors `lr` (d × k each);
-    /// `alpha` scales the right one (the factor of `Solver::scale`), and at t = T the update
-    /// replaces what P^i held. Allocates nothing; O(kd) besides the two products.
-    #[allow(clippy::too_many_arguments)]
+    /// Where stage t puts player i's factors of its update (d = d_{t−1}): the block's next
+    /// slot of `lcat[i]` and `rcat[i]`, d × k each.
+    fn slot(&mut self, i: usize, d: usize) -> (MatMut<'_, f64>, MatMut<'_, f64>) {
+        let k = self.k;
+        let cols = self.pending[i] * k..(self.pending[i] + 1) * k;
+        (
+            self.lcat[i].get_mut(..d, cols.clone()),
+            self.rcat[i].get_mut(..d, cols),
+        )
+    }
+
+    /// Stage t's update of player i's P^i (d = d_{t−1}) from the factors in its slot; at t = T
+    /// it replaces what P^i held. Allocates nothing.
     fn update(
         &mut self,
         i: usize,
         mut p: MatMut<'_, f64>,
-        (left, right): (MatRef<'_, f64>, MatRef<'_, f64>),
+        d: usize,
         t: usize,
         last: bool,
-        alpha: f64,
         par: Par,
     ) {
-        let (d, k) = left.shape();
-        if self.block == 1 {
-            // Nothing to gather: the stage's own product, with `alpha` folded in.
-            triangular::matmul(
-                p.get_mut(..d, ..d),
-                BlockStructure::TriangularUpper,
-                if last { Accum::Replace } else { Accum::Add },
-                left,
-                BlockStructure::Rectangular,
-                right.transpose(),
-                BlockStructure::Rectangular,
-                alpha,
-                par,
-            );
-            self.fresh[i] = false;
-            return;
-        }
-        let a_dim = self.a_dim;
-        let slot = self.pending[i];
+        let (k, a_dim, slot) = (self.k, self.a_dim, self.pending[i]);
         let cols = slot * k..(slot + 1) * k;
-        self.lcat[i].get_mut(..d, cols.clone()).copy_from(left);
-        for c in 0..k {
-            let dst = col_slice_mut(self.rcat[i].as_mut(), slot * k + c, d);
-            dst.iter_mut()
-                .zip(col_slice(right, c, d))
-                .for_each(|(y, x)| *y = alpha * x);
-        }
         if d > a_dim {
             matmul(
                 p.rb_mut().get_mut(..d, a_dim..d),
@@ -793,8 +784,7 @@ impl Deferred {
                 .iter_mut()
                 .for_each(|x| *x *= by);
         }
-        let k = self.rcat[i].ncols() / self.block;
-        for c in 0..self.pending[i] * k {
+        for c in 0..self.pending[i] * self.k {
             col_slice_mut(self.rcat[i].as_mut(), c, self.a_dim)
                 .iter_mut()
                 .for_each(|x| *x *= by);
@@ -877,6 +867,12 @@ fn combine_columns(
             axpy(o, c[(k, j)], col_slice(x, k, d));
         }
     }
+}
+
+/// y = a·x over the shorter of the two.
+#[inline(always)]
+fn scaled_copy(y: &mut [f64], a: f64, x: &[f64]) {
+    y.iter_mut().zip(x).for_each(|(y, x)| *y = a * x);
 }
 
 /// y += a·x over the shorter of the two.
