@@ -402,9 +402,11 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
         ("faer `matmul`, seq", "818 × 20 × 818", "matmul_ref/full_seq/818", gf),
         ("faer upper-triangular matmul, rayon(2)", "818 × 20 × 818", "matmul_ref/upper_rayon2/818", gf),
         ("faer `matmul`, rayon(2)", "818 × 20 × 818", "matmul_ref/full_rayon2/818", gf),
-    ], "The triangular product is the call the solver makes for P^i_t (upper triangle of "
-       "[Ĝᵀ | Kᵀ | Zᵀ][(QĜ)ᵀ | Zᵀ | Kᵀ]ᵀ, both factors d × k columns), counted as k·d(d+1) flops; the full "
-       "product of the same operands is counted as 2·k·d².")
+    ], "The triangular product is the call one stage of the solver would make for P^i_t on its own "
+       "(upper triangle of [Ĝᵀ | Kᵀ | Zᵀ][(QĜ)ᵀ | Zᵀ | Kᵀ]ᵀ, both factors d × k columns, k = p + 2m = 20), "
+       "counted as k·d(d+1) flops; the full product of the same operands is counted as 2·k·d². The solver "
+       "gathers the updates of ⌊48/k⌋ = 2 stages into one product of inner size 40, so its rate can exceed "
+       "these.")
     table("Sweeps: first-stage gains of every horizon T = 1..T_max (paper, 500 samples; 400: 2000 samples)",
           [(f"`backward_gains`, T_max = {t}", "", f"gains/backward/{t}", gf) for t in (25, 50, 100, 150)]
           + [(f"`window_gains`, T_max = {t}", "", f"window/{t}", per_h) for t in (25, 50, 100, 150, 164, 400)],

@@ -810,11 +810,11 @@ fn deferred_stages(asked: Option<usize>, k: usize) -> usize {
         .clamp(1, MAX_DEFERRED)
 }
 
-/// Inner size the gathered product of a block aims at. faer's triangular product of d × 6 × d
-/// runs at about 8 GFLOP/s for d = 80…200, of inner size 24 at about 18 and of 48 at about 21
-/// (one core, 2026-12-17), since the triangle is read and written once per product. Measured
-/// per block size on whole solves: paper game (k = 6) best at 6–8 stages, the large game
-/// (k = 20) at 2–3, the N = 16 grid game (k = 34) at 1 (2 is 1.11× slower).
+/// Inner size the gathered product of a block aims at. Per flop, faer's triangular product
+/// d × k × d runs about 1.5, 2.0 and 2.3 times as fast at k = 12, 24 and 48 as at k = 6
+/// (d = 120…200, one core, benchmarks of 2026-12-17), the triangle being read and written once
+/// per product. On whole solves the paper's game (k = 6) is fastest at 6–8 stages per block, the
+/// large game (k = 20) at 2–3, the N = 16 grid game (k = 34) at 1 (2 is 1.11× slower).
 const DEFERRED_INNER: usize = 48;
 const MAX_DEFERRED: usize = 8;
 
