@@ -498,7 +498,8 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
         for name, mb, wt in mem:
             w(f"| {name} | {mb:.0f} MiB | {wt} |")
         w("")
-        w("Expected sizes: the large game's solver holds N·d_max² f64 = 8 · 1636² · 8 B = 171 MB of P^i, about what")
+        w("Expected sizes: the large game's solver holds N·d_max² f64 = 8 · 1636² · 8 B = 171 MB of P^i (and")
+        w("2N·d_max·40 f64 = 8 MB of gathered update factors), about what")
         w("building its predictors takes beforehand (the 2038 × 2436 Hankel matrix, its triangle and their copies), so both")
         w("phases peak near 200 MiB; the 10⁶-sample")
         w("Hankel matrix is 999951 × 200 f64 = 1.6 GB, factored in place; the backward sweep holds one solver")

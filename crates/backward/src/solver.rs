@@ -37,11 +37,11 @@ impl Dims {
         self.t_ini * (self.m() + self.outputs) + (t - 1) * self.m()
     }
 
-    /// The f64 elements a [`Solver`] of these sizes holds with the default
-    /// [`SolverSettings::deferred_stages`]: N·d_max² for the P^i, the gains m·Σ_t d_{t−1}, the
-    /// gathered factors 2N·b(p + 2m)·d_max, and O((p + m)·d_max) scratch. Computed without
+    /// The f64 elements a [`Solver`] of these sizes and settings holds: N·d_max² for the P^i,
+    /// the gains m·Σ_t d_{t−1}, the gathered factors 2N·b(p + 2m)·d_max
+    /// ([`SolverSettings::deferred_stages`]), and O((p + m)·d_max) scratch. Computed without
     /// overflow, so that a caller can refuse absurd sizes before [`Solver::new`] allocates them.
-    pub fn elements(&self) -> u128 {
+    pub fn elements(&self, settings: &SolverSettings) -> u128 {
         let (m, p, n) = (
             self.m() as u128,
             self.outputs as u128,
@@ -52,8 +52,13 @@ impl Dims {
         let d_max = d0 + t * m;
         let gains = m * (t * d0 + m * t * t.saturating_sub(1) / 2);
         let k = p + 2 * m;
-        let gathered = 2 * n * deferred_stages(None, k as usize) as u128 * k * d_max;
-        n * d_max * d_max + gains + gathered + (2 * k + n + 2 * m + 4) * (d_max + 1)
+        let b = deferred_stages(settings.deferred_stages, k as usize, self.t_max) as u128;
+        let gathered = (2 * n * b).saturating_mul(k).saturating_mul(d_max);
+        n.saturating_mul(d_max)
+            .saturating_mul(d_max)
+            .saturating_add(gains)
+            .saturating_add(gathered)
+            .saturating_add((2 * k + n + 2 * m + 4).saturating_mul(d_max + 1))
     }
 }
 
@@ -67,9 +72,9 @@ pub struct SolverSettings {
     /// when horizons run in parallel; a single large game may use `Par::rayon(0)`.
     #[serde(skip, default = "seq")]
     pub par: Par,
-    /// Stages whose P^i updates are gathered into one product (see [`Solver`]), 1…8; `None`
-    /// picks ⌊48 / (p + 2m)⌋, so that the gathered product has inner size up to 48; 1 updates
-    /// every stage on its own.
+    /// Stages whose P^i updates are gathered into one product (see [`Solver`]); `None` picks
+    /// ⌊48 / (p + 2m)⌋, so that the gathered product has inner size up to 48; 1 updates every
+    /// stage on its own. Either way clamped to 1…min(8, T_max).
     #[serde(default)]
     pub deferred_stages: Option<usize>,
 }
@@ -141,13 +146,14 @@ pub fn solve_flops(dims: &Dims, horizon: usize) -> f64 {
 ///
 /// Layout: everything a stage reads or writes in O(d) is a contiguous column of length d. P^i is
 /// kept as its upper triangle, so P^i_12 = (P^i_21)ᵀ is m whole columns; K_t is stored as K_tᵀ
-/// (d × m); the factors of the P update are [Ĝᵀ | K_tᵀ | Zᵀ] and [(Q^iĜ)ᵀ | Zᵀ | K_tᵀ]
-/// (d × (p + 2m)); G_t comes as G_tᵀ from the predictors.
+/// (d × m); the factors of the P update are [Ĝᵀ | K_tᵀ | Zᵀ] and α[(Q^iĜ)ᵀ | Zᵀ | K_tᵀ]
+/// (d × (p + 2m), α = 1/(δ_i scale_i)); G_t comes as G_tᵀ from the predictors.
 ///
 /// Gathered updates: a stage reads only the last m columns of P^i_{t+1}, so the updates of a
 /// block of b consecutive stages (b = ⌊48 / (p + 2m)⌋, at most 8, or
 /// [`SolverSettings::deferred_stages`]) reach the columns the block still reads at once and the
-/// rest of the triangle in one product of inner size b(p + 2m) at the block's end: the same flops,
+/// rest of the triangle in one product of inner size b(p + 2m) at the block's end: the same flops
+/// (but for the full diagonal blocks of those columns, (p + 2m)((b − 1)m)² per stage at most),
 /// with the triangle read and written once per block instead of once per stage (`Deferred`).
 ///
 /// Cost per stage: N(p + 2m)d² + O(N(p² + m²)d) flops ([`solve_flops`]), so O(N(p+m)T³m²)
@@ -164,6 +170,12 @@ pub struct Solver {
     /// update P^i_t = δ_i P^i_11 + (product) never needs a separate pass over the triangle.
     p: Vec<Mat<f64>>,
     scale: Vec<f64>,
+    /// Where `scale` may go before the stored values absorb it: [2^-500, 2^500] (narrowed in
+    /// the unit tests, so that absorption happens within a few stages).
+    scale_range: std::ops::RangeInclusive<f64>,
+    /// Absorptions of the factor in the last solve (unit tests only).
+    #[cfg(test)]
+    absorptions: usize,
     s: Vec<Col<f64>>,
     w: Vec<f64>,
     /// K_tᵀ for t = 1..T_max (d_{t−1} × m each) and L_t as the columns of `l`.
@@ -195,7 +207,7 @@ pub struct Solver {
 }
 
 impl Solver {
-    /// Allocates every buffer for games of these sizes. Memory: N·d_max² + m·Σ_t d_{t−1} + O((p+m)d_max) f64.
+    /// Allocates every buffer for games of these sizes: [`Dims::elements`] f64.
     pub fn new(dims: Dims, settings: SolverSettings) -> Solver {
         let m = dims.m();
         let p = dims.outputs;
@@ -209,6 +221,9 @@ impl Solver {
             settings,
             p: (0..n).map(|_| Mat::zeros(d_max, d_max)).collect(),
             scale: vec![1.0; n],
+            scale_range: SCALE_MIN..=SCALE_MAX,
+            #[cfg(test)]
+            absorptions: 0,
             s: (0..n).map(|_| Col::zeros(d_max)).collect(),
             w: vec![0.0; n],
             kt: (1..=dims.t_max).map(|t| Mat::zeros(dims.d(t), m)).collect(),
@@ -221,7 +236,12 @@ impl Solver {
             rhs_l: Col::zeros(m),
             left: Mat::zeros(d_max, p + m),
             qa: Mat::zeros(p, p),
-            deferred: Deferred::new(n, d_max, k, settings.deferred_stages),
+            deferred: Deferred::new(
+                n,
+                d_max,
+                k,
+                deferred_stages(settings.deferred_stages, k, dims.t_max),
+            ),
             m_i: Mat::zeros(m, m),
             gul: Col::zeros(p),
             e: Col::zeros(p),
@@ -260,6 +280,10 @@ impl Solver {
             worst_stage: horizon,
         };
         self.deferred.restart();
+        #[cfg(test)]
+        {
+            self.absorptions = 0;
+        }
         for t in (1..=horizon).rev() {
             self.deferred.enter_stage(&self.dims, t, horizon);
             let kappa = run_stage(self, pred, costs, t, t == horizon)?;
@@ -604,7 +628,7 @@ fn run_stage(
         // absorb it once (after Z has read P_12).
         let (alpha, absorb) = if last {
             (1.0, false)
-        } else if (SCALE_MIN..=SCALE_MAX).contains(&dp) {
+        } else if solver.scale_range.contains(&dp) {
             (1.0 / dp, false)
         } else {
             (1.0, true)
@@ -652,6 +676,10 @@ fn run_stage(
         }
         if absorb {
             solver.deferred.absorb(i, solver.p[i].as_mut(), d, dp);
+            #[cfg(test)]
+            {
+                solver.absorptions += 1;
+            }
         }
         solver
             .deferred
@@ -669,7 +697,8 @@ fn run_stage(
 /// (a d × k × (d − a_dim) product) and keeps its factors; the block's last stage then adds the
 /// updates of all its stages to the leading a_dim = d_{t_end−1} triangle in one triangular
 /// product of inner size (stages)·k. Every entry gets the same terms as stage by stage, in
-/// another order. Memory: 2·d_max·(stages)·k f64 per player.
+/// another order (and the strip's diagonal block in full, whose lower half is scratch). Memory:
+/// 2·d_max·(stages)·k f64 per player.
 struct Deferred {
     /// Per player, the factors of the block's stages so far, side by side (d_max × stages·k);
     /// the right ones carry their stage's 1/(δ scale).
@@ -688,8 +717,7 @@ struct Deferred {
 }
 
 impl Deferred {
-    fn new(players: usize, d_max: usize, k: usize, asked: Option<usize>) -> Deferred {
-        let block = deferred_stages(asked, k);
+    fn new(players: usize, d_max: usize, k: usize, block: usize) -> Deferred {
         Deferred {
             lcat: (0..players).map(|_| Mat::zeros(d_max, block * k)).collect(),
             rcat: (0..players).map(|_| Mat::zeros(d_max, block * k)).collect(),
@@ -727,8 +755,9 @@ impl Deferred {
         )
     }
 
-    /// Stage t's update of player i's P^i (d = d_{t−1}) from the factors in its slot; at t = T
-    /// it replaces what P^i held. Allocates nothing.
+    /// Stage t's update of player i's P^i (d = d_{t−1}) from the factors in its slot. At t = T
+    /// the columns a_dim..d are replaced, and the leading triangle is replaced at the end of the
+    /// solve's first block (`fresh`). Allocates nothing.
     fn update(
         &mut self,
         i: usize,
@@ -803,11 +832,11 @@ fn sym(a: MatRef<'_, f64>, r: usize, c: usize) -> f64 {
 }
 
 /// Stages per deferred block: as asked, or ⌊[`DEFERRED_INNER`] / k⌋ for updates of inner size
-/// k = p + 2m; either way 1…[`MAX_DEFERRED`].
-fn deferred_stages(asked: Option<usize>, k: usize) -> usize {
+/// k = p + 2m; either way 1…min([`MAX_DEFERRED`], T_max).
+fn deferred_stages(asked: Option<usize>, k: usize, t_max: usize) -> usize {
     asked
         .unwrap_or(DEFERRED_INNER / k.max(1))
-        .clamp(1, MAX_DEFERRED)
+        .clamp(1, MAX_DEFERRED.min(t_max.max(1)))
 }
 
 /// Inner size the gathered product of a block aims at. Per flop, faer's triangular product
@@ -884,4 +913,82 @@ fn axpy(y: &mut [f64], a: f64, x: &[f64]) {
 #[inline(always)]
 fn dot(a: ColRef<'_, f64>, b: ColRef<'_, f64>) -> f64 {
     a.iter().zip(b.iter()).map(|(x, y)| x * y).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    //! Absorbing the factor `scale` into the stored values with every term of P counting: with
+    //! `scale_range` narrowed to [0.75, 4/3], discounts δ_i < 1 make the factor leave it every
+    //! few stages, with updates of a block pending or not, while the default range is never left
+    //! within these horizons (δ_i ≥ 0.5, T ≤ 20). Both solves must agree for every block size b.
+    //! Tolerance: the absorbed and the carried factor differ by a few roundings per entry and
+    //! absorption, passed on by the stage solves (κ_H); compared at 16·(T(p + 2m) + d_T)·ε·κ_H
+    //! relative to the larger side, as in tests/deferred.rs.
+
+    use std::cell::Cell;
+
+    use super::*;
+    use ddgame_hankel::{predictors_for_horizon, RankOptions};
+    use ddgame_testkit::checks::{run_counted, same_solve, Case, SolveParts};
+    use ddgame_testkit::{game_shapes, random_game};
+    use proptest::prelude::*;
+
+    fn parts(s: &Solver) -> SolveParts {
+        SolveParts {
+            k: (1..=s.horizon()).map(|t| s.k(t).to_owned()).collect(),
+            l: (1..=s.horizon()).map(|t| s.l(t).to_owned()).collect(),
+            values: (0..s.dims.inputs.len()).map(|i| s.value(i)).collect(),
+        }
+    }
+
+    #[test]
+    fn absorbing_the_factor_changes_nothing() {
+        let absorbing = Cell::new(0usize);
+        let counts = run_counted("absorption", 48, 0.5, game_shapes(20), |shape| {
+            let rg = random_game(&shape);
+            let (game, horizon) = (&rg.game, rg.horizon);
+            let Ok((pred, _)) =
+                predictors_for_horizon(&game.data, game.t_ini, horizon, &RankOptions::default())
+            else {
+                return Ok(Case::Skipped("predictors".into()));
+            };
+            let dims = Dims {
+                inputs: game.players.iter().map(|p| p.inputs).collect(),
+                outputs: game.p(),
+                t_ini: game.t_ini,
+                t_max: horizon,
+            };
+            let mut absorbed = 0;
+            for b in 1..=8 {
+                let settings = SolverSettings {
+                    deferred_stages: Some(b),
+                    ..Default::default()
+                };
+                let mut carried = Solver::new(dims.clone(), settings);
+                let info = match carried.solve(&pred, game.costs(), horizon) {
+                    Ok(info) => info,
+                    Err(_) => return Ok(Case::Skipped("solver refused".into())),
+                };
+                prop_assert_eq!(carried.absorptions, 0);
+                let mut narrow = Solver::new(dims.clone(), settings);
+                narrow.scale_range = 0.75..=4.0 / 3.0;
+                let got = narrow.solve(&pred, game.costs(), horizon);
+                prop_assert!(got.is_ok(), "b = {}: {:?}", b, got);
+                absorbed += narrow.absorptions;
+                let k = dims.outputs + 2 * dims.m();
+                let terms = (horizon * k + dims.d(horizon + 1)) as f64;
+                let tol = 16.0 * terms * f64::EPSILON * info.max_condition.max(1.0);
+                same_solve(&parts(&narrow), &parts(&carried), tol, &format!("b = {b}"))?;
+            }
+            absorbing.set(absorbing.get() + usize::from(absorbed > 0));
+            Ok(Case::Ran)
+        });
+        // Games with δ_i < 1 (about half) absorb; the check must not pass vacuously.
+        assert!(
+            3 * absorbing.get() >= counts.ran,
+            "only {} of {} cases absorbed",
+            absorbing.get(),
+            counts.ran
+        );
+    }
 }

@@ -2,7 +2,9 @@
 //! to the leading triangle in one product, and to the columns the block still reads at once.
 //! Every entry of P^i_t gets the same terms as when each stage updates on its own (b = 1), in
 //! another order, so every b from 1 to 8 and the default must give the solve of b = 1 up to
-//! rounding: K_t and L_t of every stage and the value (P^i_1, S^i_1, w^i_1) of every player.
+//! rounding: K_t and L_t of every stage and the value (P^i_1, S^i_1, w^i_1) of every player,
+//! each b on one solver that solves T, ⌈T/2⌉ and T again (what a solver reused across the
+//! horizons of a sweep sees).
 //!
 //! Random games (N 1–4, m_i 1–3, p 1–4, horizons 1–20, so that blocks end inside and at the end
 //! of a solve) and, in a second test, the same games with every discount set to 1e-40, so that
@@ -21,9 +23,8 @@ mod common;
 use common::{long_shapes, predictors, tiny_discount_game, EPS, MAX_GAIN};
 use ddgame_backward::{Dims, Solver, SolverSettings};
 use ddgame_game::Game;
-use ddgame_testkit::checks::{run_counted, Case};
+use ddgame_testkit::checks::{run_counted, same_solve, Case, SolveParts};
 use ddgame_testkit::{game_shapes, random_game};
-use faer::MatRef;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
@@ -43,48 +44,45 @@ fn solver(game: &Game, horizon: usize, deferred_stages: Option<usize>) -> Solver
     )
 }
 
-/// Largest |a − b| relative to the largest magnitude of a and b, over every entry.
-fn rel_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
-    let scale = a.norm_max().max(b.norm_max()).max(f64::MIN_POSITIVE);
-    (a - b).norm_max() / scale
+fn parts(s: &Solver) -> SolveParts {
+    SolveParts {
+        k: (1..=s.horizon()).map(|t| s.k(t).to_owned()).collect(),
+        l: (1..=s.horizon()).map(|t| s.l(t).to_owned()).collect(),
+        values: (0..s.dims().inputs.len()).map(|i| s.value(i)).collect(),
+    }
 }
 
+/// Each block size against b = 1, on one solver per b that solves the horizons T, ⌈T/2⌉ and T
+/// again (so that a solve after a shorter one, and after a partial block, is checked too).
 fn compare_block_sizes(game: &Game, horizon: usize) -> Result<Case, TestCaseError> {
     let pred = match predictors(game, horizon) {
         Ok(p) => p,
         Err(why) => return Ok(Case::Skipped(why)),
     };
-    let mut reference = solver(game, horizon, Some(1));
-    let info = match reference.solve(&pred, game.costs(), horizon) {
-        Ok(info) => info,
-        Err(e) => return Ok(Case::Skipped(common::backward_reason(&e))),
-    };
-    if common::max_gain(&reference) > MAX_GAIN {
-        return Ok(Case::Skipped("gains above 1e6".into()));
+    let horizons = [horizon, horizon.div_ceil(2), horizon];
+    let mut reference = Vec::new();
+    let mut tol = 0.0f64;
+    for &h in &horizons[..2] {
+        let mut s = solver(game, horizon, Some(1));
+        let info = match s.solve(&pred, game.costs(), h) {
+            Ok(info) => info,
+            Err(e) => return Ok(Case::Skipped(common::backward_reason(&e))),
+        };
+        if common::max_gain(&s) > MAX_GAIN {
+            return Ok(Case::Skipped("gains above 1e6".into()));
+        }
+        let dims = s.dims();
+        let terms = (h * (dims.outputs + 2 * dims.m()) + dims.d(h + 1)) as f64;
+        tol = tol.max(16.0 * terms * EPS * info.max_condition.max(1.0));
+        reference.push(parts(&s));
     }
-    let dims = reference.dims().clone();
-    let k = dims.outputs + 2 * dims.m();
-    let terms = (horizon * k + dims.d(horizon + 1)) as f64;
-    let tol = 16.0 * terms * EPS * info.max_condition.max(1.0);
     for b in (1..=8).map(Some).chain([None]) {
         let mut s = solver(game, horizon, b);
-        let got = s.solve(&pred, game.costs(), horizon);
-        prop_assert!(got.is_ok(), "b = {:?}: {:?}", b, got);
-        for t in 1..=horizon {
-            let e = rel_diff(s.k(t), reference.k(t));
-            prop_assert!(e <= tol, "b = {:?}, K_{}: {:e} > {:e}", b, t, e, tol);
-            let e = rel_diff(s.l(t).as_mat(), reference.l(t).as_mat());
-            prop_assert!(e <= tol, "b = {:?}, L_{}: {:e} > {:e}", b, t, e, tol);
-        }
-        for i in 0..game.players.len() {
-            let (p, s1, w) = s.value(i);
-            let (p_ref, s1_ref, w_ref) = reference.value(i);
-            let e = rel_diff(p.as_ref(), p_ref.as_ref());
-            prop_assert!(e <= tol, "b = {:?}, P^{}_1: {:e} > {:e}", b, i, e, tol);
-            let e = rel_diff(s1.as_mat(), s1_ref.as_mat());
-            prop_assert!(e <= tol, "b = {:?}, S^{}_1: {:e} > {:e}", b, i, e, tol);
-            let e = (w - w_ref).abs() / w.abs().max(w_ref.abs()).max(f64::MIN_POSITIVE);
-            prop_assert!(e <= tol, "b = {:?}, w^{}_1: {:e} > {:e}", b, i, e, tol);
+        for (n, &h) in horizons.iter().enumerate() {
+            let got = s.solve(&pred, game.costs(), h);
+            prop_assert!(got.is_ok(), "b = {:?}, T = {}: {:?}", b, h, got);
+            let want = &reference[if n == 1 { 1 } else { 0 }];
+            same_solve(&parts(&s), want, tol, &format!("b = {b:?}, T = {h}"))?;
         }
     }
     Ok(Case::Ran)

@@ -267,7 +267,8 @@ pub fn admit_solver(
     workers: usize,
     data: &DataArgs,
 ) -> Result<(), CliError> {
-    let asked = dims.elements().saturating_mul(workers as u128);
+    let settings = ddgame_backward::SolverSettings::default();
+    let asked = dims.elements(&settings).saturating_mul(workers as u128);
     if asked > data.max_elements as u128 {
         return Err(CliError::input(format!(
             "horizon {}: Algorithm 1 would hold {asked} f64 elements ({} solver(s)), more than --max-elements {} allows",

@@ -480,9 +480,70 @@ pub mod checks {
     use std::collections::BTreeMap;
 
     use ddgame_game::Player;
-    use faer::{Mat, MatRef};
+    use faer::{Col, Mat, MatRef};
     use proptest::strategy::Strategy;
     use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
+
+    /// What a solve of Algorithm 1 gives, as plain matrices: K_t and L_t for t = 1..T, and
+    /// (P^i_1, S^i_1, w^i_1) for every player.
+    pub struct SolveParts {
+        pub k: Vec<Mat<f64>>,
+        pub l: Vec<Col<f64>>,
+        pub values: Vec<(Mat<f64>, Col<f64>, f64)>,
+    }
+
+    /// Largest |a − b| relative to the larger magnitude of a and b, over every entry.
+    pub fn rel_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
+        let scale = a.norm_max().max(b.norm_max()).max(f64::MIN_POSITIVE);
+        (a - b).norm_max() / scale
+    }
+
+    /// Every part of `got` within `tol` of `want`, each matrix relative to its larger side
+    /// ([`rel_diff`]); `label` names the case in the failure.
+    pub fn same_solve(
+        got: &SolveParts,
+        want: &SolveParts,
+        tol: f64,
+        label: &str,
+    ) -> Result<(), TestCaseError> {
+        let check = |what: String, e: f64| {
+            if e <= tol {
+                Ok(())
+            } else {
+                Err(TestCaseError::fail(format!(
+                    "{label}, {what}: {e:e} > {tol:e}"
+                )))
+            }
+        };
+        for (t, (k, k_want)) in got.k.iter().zip(&want.k).enumerate() {
+            check(
+                format!("K_{}", t + 1),
+                rel_diff(k.as_ref(), k_want.as_ref()),
+            )?;
+        }
+        for (t, (l, l_want)) in got.l.iter().zip(&want.l).enumerate() {
+            check(
+                format!("L_{}", t + 1),
+                rel_diff(l.as_mat(), l_want.as_mat()),
+            )?;
+        }
+        for (i, ((p, s, w), (p_want, s_want, w_want))) in
+            got.values.iter().zip(&want.values).enumerate()
+        {
+            check(format!("P^{i}_1"), rel_diff(p.as_ref(), p_want.as_ref()))?;
+            check(format!("S^{i}_1"), rel_diff(s.as_mat(), s_want.as_mat()))?;
+            let w_scale = w.abs().max(w_want.abs()).max(f64::MIN_POSITIVE);
+            check(format!("w^{i}_1"), (w - w_want).abs() / w_scale)?;
+        }
+        if (got.k.len(), got.l.len(), got.values.len())
+            != (want.k.len(), want.l.len(), want.values.len())
+        {
+            return Err(TestCaseError::fail(format!(
+                "{label}: solves of different sizes"
+            )));
+        }
+        Ok(())
+    }
 
     /// A^k (A^0 = I).
     pub fn mat_pow(a: MatRef<'_, f64>, k: usize) -> Mat<f64> {
