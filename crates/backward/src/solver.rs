@@ -607,7 +607,7 @@ fn run_stage(
             if last {
                 si.fill(0.0);
             } else {
-                si.iter_mut().for_each(|x| *x *= delta);
+                scale_in_place(si, delta);
                 for r in 0..m {
                     axpy(si, dp * l_t[r], col_slice(pi, d + r, d));
                 }
@@ -626,14 +626,14 @@ fn run_stage(
         // triangle is never rescaled in a separate pass. At t = T (P_{T+1} = 0) the product
         // replaces the triangle. Should the factor leave [2^-500, 2^500], the stored values
         // absorb it once (after Z has read P_12).
-        let (alpha, absorb) = if last {
-            (1.0, false)
+        let (alpha, absorb);
+        (alpha, solver.scale[i], absorb) = if last {
+            (1.0, 1.0, false)
         } else if solver.scale_range.contains(&dp) {
-            (1.0 / dp, false)
+            (1.0 / dp, dp, false)
         } else {
-            (1.0, true)
+            (1.0, 1.0, true)
         };
-        solver.scale[i] = if last || absorb { 1.0 } else { dp };
         // The factors go straight into the block's slot: [Ĝᵀ | Kᵀ] and
         // Zᵀ = ½ Kᵀ M + δ P_12 on the left; α(QĜ)ᵀ, αZᵀ, αKᵀ on the right.
         {
@@ -645,8 +645,7 @@ fn run_stage(
                 if last {
                     z.fill(0.0);
                 } else {
-                    z.copy_from_slice(col_slice(solver.p[i].as_ref(), d + c, d));
-                    z.iter_mut().for_each(|x| *x *= dp);
+                    scaled_copy(z, dp, col_slice(solver.p[i].as_ref(), d + c, d));
                 }
                 for r in 0..m {
                     axpy(z, 0.5 * solver.m_i[(r, c)], col_slice(head, p + r, d));
@@ -809,14 +808,10 @@ impl Deferred {
     fn absorb(&mut self, i: usize, mut p: MatMut<'_, f64>, d: usize, by: f64) {
         let from = if self.fresh[i] { self.a_dim } else { 0 };
         for c in from..d {
-            col_slice_mut(p.rb_mut(), c, c + 1)
-                .iter_mut()
-                .for_each(|x| *x *= by);
+            scale_in_place(col_slice_mut(p.rb_mut(), c, c + 1), by);
         }
         for c in 0..self.pending[i] * self.k {
-            col_slice_mut(self.rcat[i].as_mut(), c, self.a_dim)
-                .iter_mut()
-                .for_each(|x| *x *= by);
+            scale_in_place(col_slice_mut(self.rcat[i].as_mut(), c, self.a_dim), by);
         }
     }
 }
@@ -902,6 +897,12 @@ fn combine_columns(
 #[inline(always)]
 fn scaled_copy(y: &mut [f64], a: f64, x: &[f64]) {
     y.iter_mut().zip(x).for_each(|(y, x)| *y = a * x);
+}
+
+/// x = a·x.
+#[inline(always)]
+fn scale_in_place(x: &mut [f64], a: f64) {
+    x.iter_mut().for_each(|x| *x *= a);
 }
 
 /// y += a·x over the shorter of the two.

@@ -492,8 +492,12 @@ pub mod checks {
         pub values: Vec<(Mat<f64>, Col<f64>, f64)>,
     }
 
-    /// Largest |a − b| relative to the larger magnitude of a and b, over every entry.
+    /// Largest |a − b| relative to the larger magnitude of a and b, over every entry; NaN when
+    /// either side holds a NaN (faer's `norm_max` skips NaNs), so that it fails every bound.
     pub fn rel_diff(a: MatRef<'_, f64>, b: MatRef<'_, f64>) -> f64 {
+        if a.has_nan() || b.has_nan() {
+            return f64::NAN;
+        }
         let scale = a.norm_max().max(b.norm_max()).max(f64::MIN_POSITIVE);
         (a - b).norm_max() / scale
     }
