@@ -3,9 +3,12 @@
 default:
     @just --list
 
-# Build the ddgame binary.
+# Build the release binary, target/release/ddgame. Linked statically (glibc and libgcc's
+# unwinder included), which only the final link can ask for: a whole `sweep` process runs about
+# 0.9× as long as the dynamically linked `cargo build` binary's (docs/benchmarks.md). Where the
+# target ignores crt-static, this is the ordinary build.
 build:
-    cargo build --release -p ddgame-cli
+    cargo rustc --release -p ddgame-cli --bin ddgame -- -C target-feature=+crt-static
 
 # Run every test.
 test:

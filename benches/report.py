@@ -31,6 +31,8 @@ TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
 CRITERION = TARGET / "criterion"
 NUMPY_SCRIPT = ROOT.parent / "shared" / "bench" / "numpy_baseline.py"
 PROBLEM = "testdata/paper/problem.json"
+# The release binary, as the justfile's `build` recipe makes it (linked statically).
+RELEASE_BUILD = "cargo rustc --release -p ddgame-cli --bin ddgame -- -C target-feature=+crt-static"
 
 
 def sh(cmd, **kw):
@@ -154,7 +156,12 @@ def whole_process(quick):
 
     Rounds alternate: numpy once, then ddgame five times. The ratio uses the faster numpy
     configuration. The default-threads run is cut off at 5× the single-thread time."""
+    # Both binaries: the release binary (`just build`, linked statically) is what the ratio uses,
+    # and `cargo build`'s dynamically linked one is timed beside it.
     sh("cargo build --release -p ddgame-cli")
+    dynamic = TARGET / "release" / "ddgame-dynamic"
+    shutil.copy2(TARGET / "release" / "ddgame", dynamic)
+    sh(RELEASE_BUILD)
     exe = str(TARGET / "release" / "ddgame")
     env = numpy_env()
     env1 = dict(env, OPENBLAS_NUM_THREADS="1")
@@ -164,23 +171,29 @@ def whole_process(quick):
         return kernel, rows
     for t_max in (50, 100):
         rounds = 2 if (quick or t_max == 100) else 3
-        ours = [exe, "sweep", PROBLEM, "--t-max", str(t_max), "--method", "backward", "--quiet"]
+        args = ["sweep", PROBLEM, "--t-max", str(t_max), "--method", "backward", "--quiet"]
         theirs = [sys.executable, str(NUMPY_SCRIPT), PROBLEM, "--t-max", str(t_max)]
-        tn, tn_inner, td = [], [], []
+        tn, tn_inner, td, tdyn = [], [], [], []
+
+        def ddgame_runs():
+            for _ in range(5):
+                td.append(wall([exe] + args)[0])
+                tdyn.append(wall([str(dynamic)] + args)[0])
+
         for _ in range(rounds):
             dt, out = wall(theirs, env1)
             tn.append(dt)
             tn_inner.append(json.loads(out)["seconds"])
-            for _ in range(5):
-                td.append(wall(ours)[0])
+            ddgame_runs()
         limit = 5 * min(tn)
         tdef, _ = wall(theirs, env, timeout=limit)
-        for _ in range(5):
-            td.append(wall(ours)[0])
+        ddgame_runs()
         best = min(tn) if tdef is None else min(min(tn), tdef)
         rows.append({"t_max": t_max, "numpy": best, "numpy_1thread": min(tn), "numpy_sweep": min(tn_inner),
                      "numpy_default_threads": tdef, "numpy_default_limit": limit,
-                     "ddgame": min(td), "ddgame_median": sorted(td)[len(td) // 2], "runs": (len(tn), len(td))})
+                     "ddgame": min(td), "ddgame_median": sorted(td)[len(td) // 2],
+                     "ddgame_dynamic": min(tdyn), "ddgame_dynamic_median": sorted(tdyn)[len(tdyn) // 2],
+                     "runs": (len(tn), len(td))})
     return kernel, rows
 
 
@@ -328,7 +341,7 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
         ratio = r["numpy"] / r["ddgame"]
         goal = 300 if r["t_max"] == 50 else 1000
         ok = "pass" if ratio >= goal else "**fail**"
-        w(f"| whole process, `sweep --t-max {r['t_max']} --method backward` vs numpy baseline | "
+        w(f"| whole process, `sweep --t-max {r['t_max']} --method backward` (release binary) vs numpy baseline | "
           f"{fmt_t(r['ddgame'])} vs {fmt_t(r['numpy'])}: **{ratio:.0f}×** | ≥ {goal}× | {ok} |")
     w("")
     w("What each ratio compares:")
@@ -462,8 +475,10 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
     w("`/work/shared/bench/numpy_baseline.py` (Algorithm 1 per horizon, one `np.linalg.pinv` per stage) against")
     w("`target/release/ddgame sweep testdata/paper/problem.json --t-max T --method backward --quiet` (which also")
     w("checks the data, builds the predictors, plays 1000 closed-loop steps per horizon, solves the infinite-horizon")
-    w("known game and prints the JSON). Wall time of the whole process, alternating: each round runs numpy once and")
-    w("ddgame five times; the fastest of each counts. numpy runs with `OPENBLAS_CORETYPE` and `OPENBLAS_L2_SIZE`")
+    w("known game and prints the JSON), the release binary of `just build`, linked statically. Beside it, the same")
+    w("code as `cargo build --release` links it (dynamically: the loader, glibc and libgcc_s at every start). Wall")
+    w("time of the whole process, alternating: each round runs numpy once and each ddgame binary five times; the")
+    w("fastest of each counts. numpy runs with `OPENBLAS_CORETYPE` and `OPENBLAS_L2_SIZE`")
     w("unset in its command only, once with `OPENBLAS_NUM_THREADS=1` (the rounds) and once with OpenBLAS's default")
     w("threads (one run, stopped at 5× the single-thread time): on a busy 2-core machine OpenBLAS's threads spin")
     w("against each other and the default is many times slower, so the ratio is taken against the faster of the two.")
@@ -478,12 +493,14 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
             w(f"numpy {kernel.get('numpy')}; BLAS: {blas}")
         w("")
     if proc:
-        w("| T_max | numpy, 1 BLAS thread | numpy, default threads | numpy's own sweep time (1 thread) | ddgame process (fastest) | ddgame (median) | ratio (faster numpy / fastest ddgame) |")
-        w("| --- | --- | --- | --- | --- | --- | --- |")
+        w("| T_max | numpy, 1 BLAS thread | numpy, default threads | numpy's own sweep time (1 thread) | ddgame process (fastest) | ddgame (median) | ratio (faster numpy / fastest ddgame) | `cargo build` binary (fastest, median, ratio) |")
+        w("| --- | --- | --- | --- | --- | --- | --- | --- |")
         for r in proc:
             dflt = fmt_t(r['numpy_default_threads']) if r['numpy_default_threads'] else f"> {fmt_t(r['numpy_default_limit'])} (stopped)"
+            dyn = (f"{fmt_t(r['ddgame_dynamic'])}, {fmt_t(r['ddgame_dynamic_median'])}, {r['numpy'] / r['ddgame_dynamic']:.0f}×"
+                   if "ddgame_dynamic" in r else "not timed")
             w(f"| {r['t_max']} | {fmt_t(r['numpy_1thread'])} | {dflt} | {fmt_t(r['numpy_sweep'])} | {fmt_t(r['ddgame'])} | "
-              f"{fmt_t(r['ddgame_median'])} | **{r['numpy'] / r['ddgame']:.0f}×** |")
+              f"{fmt_t(r['ddgame_median'])} | **{r['numpy'] / r['ddgame']:.0f}×** | {dyn} |")
         w("")
 
     # Memory
