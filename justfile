@@ -3,12 +3,14 @@
 default:
     @just --list
 
-# Build the release binary, target/release/ddgame. Linked statically (glibc and libgcc's
-# unwinder included), which only the final link can ask for: a whole `sweep` process runs about
-# 0.9× as long as the dynamically linked `cargo build` binary's (docs/benchmarks.md). Where the
-# target ignores crt-static, this is the ordinary build.
+# Build the release binary, target/release-static/ddgame: linked statically (glibc and libgcc's
+# unwinder included), which only the final link can ask for, so `cargo rustc` gives the flag to
+# that crate alone. On the 2-vCPU benchmark VM a whole `sweep` process runs 0.91–0.98× as long as
+# with `cargo build --release`'s dynamically linked target/release/ddgame (docs/benchmarks.md).
+# Needs the static C library (libc.a: Debian's libc6-dev, Fedora's glibc-static); where the target
+# ignores crt-static (macOS), this is the ordinary build.
 build:
-    cargo rustc --release -p ddgame-cli --bin ddgame -- -C target-feature=+crt-static
+    cargo rustc --profile release-static -p ddgame-cli --bin ddgame -- -C target-feature=+crt-static
 
 # Run every test.
 test:

@@ -32,7 +32,8 @@ CRITERION = TARGET / "criterion"
 NUMPY_SCRIPT = ROOT.parent / "shared" / "bench" / "numpy_baseline.py"
 PROBLEM = "testdata/paper/problem.json"
 # The release binary, as the justfile's `build` recipe makes it (linked statically).
-RELEASE_BUILD = "cargo rustc --release -p ddgame-cli --bin ddgame -- -C target-feature=+crt-static"
+RELEASE_BUILD = ("cargo rustc --profile release-static -p ddgame-cli --bin ddgame"
+                 " -- -C target-feature=+crt-static")
 
 
 def sh(cmd, **kw):
@@ -154,15 +155,15 @@ def wall(cmd, env=None, timeout=None):
 def whole_process(quick):
     """numpy (1 BLAS thread, and the default threads) against `ddgame sweep --method backward`.
 
-    Rounds alternate: numpy once, then ddgame five times. The ratio uses the faster numpy
-    configuration. The default-threads run is cut off at 5× the single-thread time."""
+    Rounds alternate: numpy once, then each ddgame binary five times, interleaved. The ratio uses
+    the faster numpy configuration. The default-threads run is cut off at 5× the single-thread
+    time."""
     # Both binaries: the release binary (`just build`, linked statically) is what the ratio uses,
     # and `cargo build`'s dynamically linked one is timed beside it.
     sh("cargo build --release -p ddgame-cli")
-    dynamic = TARGET / "release" / "ddgame-dynamic"
-    shutil.copy2(TARGET / "release" / "ddgame", dynamic)
     sh(RELEASE_BUILD)
-    exe = str(TARGET / "release" / "ddgame")
+    exe = str(TARGET / "release-static" / "ddgame")
+    dynamic = str(TARGET / "release" / "ddgame")
     env = numpy_env()
     env1 = dict(env, OPENBLAS_NUM_THREADS="1")
     kernel = numpy_kernel(env)
@@ -175,10 +176,13 @@ def whole_process(quick):
         theirs = [sys.executable, str(NUMPY_SCRIPT), PROBLEM, "--t-max", str(t_max)]
         tn, tn_inner, td, tdyn = [], [], [], []
 
+        pairs = [(exe, td), (dynamic, tdyn)]
+
         def ddgame_runs():
             for _ in range(5):
-                td.append(wall([exe] + args)[0])
-                tdyn.append(wall([str(dynamic)] + args)[0])
+                pairs.reverse()  # each binary runs first as often as the other
+                for binary, times in pairs:
+                    times.append(wall([binary] + args)[0])
 
         for _ in range(rounds):
             dt, out = wall(theirs, env1)
@@ -341,7 +345,8 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
         ratio = r["numpy"] / r["ddgame"]
         goal = 300 if r["t_max"] == 50 else 1000
         ok = "pass" if ratio >= goal else "**fail**"
-        w(f"| whole process, `sweep --t-max {r['t_max']} --method backward` (release binary) vs numpy baseline | "
+        which = " (release binary)" if "ddgame_dynamic" in r else ""
+        w(f"| whole process, `sweep --t-max {r['t_max']} --method backward`{which} vs numpy baseline | "
           f"{fmt_t(r['ddgame'])} vs {fmt_t(r['numpy'])}: **{ratio:.0f}×** | ≥ {goal}× | {ok} |")
     w("")
     w("What each ratio compares:")
@@ -473,12 +478,20 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
     w("## Whole process against the numpy baseline")
     w("")
     w("`/work/shared/bench/numpy_baseline.py` (Algorithm 1 per horizon, one `np.linalg.pinv` per stage) against")
-    w("`target/release/ddgame sweep testdata/paper/problem.json --t-max T --method backward --quiet` (which also")
-    w("checks the data, builds the predictors, plays 1000 closed-loop steps per horizon, solves the infinite-horizon")
-    w("known game and prints the JSON), the release binary of `just build`, linked statically. Beside it, the same")
-    w("code as `cargo build --release` links it (dynamically: the loader, glibc and libgcc_s at every start). Wall")
-    w("time of the whole process, alternating: each round runs numpy once and each ddgame binary five times; the")
-    w("fastest of each counts. numpy runs with `OPENBLAS_CORETYPE` and `OPENBLAS_L2_SIZE`")
+    static = bool(proc) and all("ddgame_dynamic" in r for r in proc)
+    if static:
+        w("`target/release-static/ddgame sweep testdata/paper/problem.json --t-max T --method backward --quiet` (which")
+        w("also checks the data, builds the predictors, plays 1000 closed-loop steps per horizon, solves the")
+        w("infinite-horizon known game and prints the JSON), the release binary of `just build`, linked statically.")
+        w("Beside it, `target/release/ddgame`, the same code as `cargo build --release` links it (dynamically: the")
+        w("loader, glibc and libgcc_s at every start). Wall time of the whole process, alternating: each round runs")
+        w("numpy once and each ddgame binary five times, each first as often as the other; the fastest of each")
+        w("counts. numpy runs with `OPENBLAS_CORETYPE` and `OPENBLAS_L2_SIZE`")
+    else:
+        w("`target/release/ddgame sweep testdata/paper/problem.json --t-max T --method backward --quiet` (which also")
+        w("checks the data, builds the predictors, plays 1000 closed-loop steps per horizon, solves the infinite-horizon")
+        w("known game and prints the JSON). Wall time of the whole process, alternating: each round runs numpy once and")
+        w("ddgame five times; the fastest of each counts. numpy runs with `OPENBLAS_CORETYPE` and `OPENBLAS_L2_SIZE`")
     w("unset in its command only, once with `OPENBLAS_NUM_THREADS=1` (the rounds) and once with OpenBLAS's default")
     w("threads (one run, stopped at 5× the single-thread time): on a busy 2-core machine OpenBLAS's threads spin")
     w("against each other and the default is many times slower, so the ratio is taken against the faster of the two.")
