@@ -5,13 +5,13 @@ default:
 
 # Build the release binary, target/release-static/ddgame: linked statically (glibc and libgcc's
 # unwinder included), which only the final link can ask for, so `cargo rustc` gives the flag to
-# that crate alone. On the 2-vCPU benchmark VM a whole `sweep` process runs 0.91–0.98× as long as
+# that crate alone (the alias `cargo release-static`, in .cargo/config.toml). On the 2-vCPU benchmark VM a whole `sweep` process runs 0.91–0.98× as long as
 # with `cargo build --release`'s dynamically linked target/release/ddgame (medians of paired
 # runs, docs/benchmarks.md).
 # Needs the static C library (libc.a: Debian's libc6-dev, Fedora's glibc-static); where the target
 # ignores crt-static (macOS), this is the ordinary build.
 build:
-    cargo rustc --profile release-static -p ddgame-cli --bin ddgame -- -C target-feature=+crt-static
+    cargo release-static
 
 # Run every test.
 test:

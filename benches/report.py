@@ -31,9 +31,6 @@ TARGET = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
 CRITERION = TARGET / "criterion"
 NUMPY_SCRIPT = ROOT.parent / "shared" / "bench" / "numpy_baseline.py"
 PROBLEM = "testdata/paper/problem.json"
-# The release binary, as the justfile's `build` recipe makes it (linked statically).
-RELEASE_BUILD = ("cargo rustc --profile release-static -p ddgame-cli --bin ddgame"
-                 " -- -C target-feature=+crt-static")
 
 
 def sh(cmd, **kw):
@@ -161,7 +158,7 @@ def whole_process(quick):
     # Both binaries: the release binary (`just build`, linked statically) is what the ratio uses,
     # and `cargo build`'s dynamically linked one is timed beside it.
     sh("cargo build --release -p ddgame-cli")
-    sh(RELEASE_BUILD)
+    sh("cargo release-static")  # the alias in .cargo/config.toml, as `just build` runs it
     exe = str(TARGET / "release-static" / "ddgame")
     dynamic = str(TARGET / "release" / "ddgame")
     env = numpy_env()
@@ -478,20 +475,18 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
     w("## Whole process against the numpy baseline")
     w("")
     w("`/work/shared/bench/numpy_baseline.py` (Algorithm 1 per horizon, one `np.linalg.pinv` per stage) against")
+    # Reports from before the release binary timed only `cargo build`'s.
     static = bool(proc) and all("ddgame_dynamic" in r for r in proc)
+    binary = "target/release-static/ddgame" if static else "target/release/ddgame"
+    w(f"`{binary} sweep testdata/paper/problem.json --t-max T --method backward --quiet` (which also checks")
+    w("the data, builds the predictors, plays 1000 closed-loop steps per horizon, solves the infinite-horizon")
+    w("known game and prints the JSON).")
     if static:
-        w("`target/release-static/ddgame sweep testdata/paper/problem.json --t-max T --method backward --quiet` (which")
-        w("also checks the data, builds the predictors, plays 1000 closed-loop steps per horizon, solves the")
-        w("infinite-horizon known game and prints the JSON), the release binary of `just build`, linked statically.")
-        w("Beside it, `target/release/ddgame`, the same code as `cargo build --release` links it (dynamically: the")
-        w("loader, glibc and libgcc_s at every start). Wall time of the whole process, alternating: each round runs")
-        w("numpy once and each ddgame binary five times, each first as often as the other; the fastest of each")
-        w("counts. numpy runs with `OPENBLAS_CORETYPE` and `OPENBLAS_L2_SIZE`")
-    else:
-        w("`target/release/ddgame sweep testdata/paper/problem.json --t-max T --method backward --quiet` (which also")
-        w("checks the data, builds the predictors, plays 1000 closed-loop steps per horizon, solves the infinite-horizon")
-        w("known game and prints the JSON). Wall time of the whole process, alternating: each round runs numpy once and")
-        w("ddgame five times; the fastest of each counts. numpy runs with `OPENBLAS_CORETYPE` and `OPENBLAS_L2_SIZE`")
+        w("That is the release binary of `just build`, linked statically; beside it runs `target/release/ddgame`, the")
+        w("same code as `cargo build --release` links it (dynamically: the loader, glibc and libgcc_s at every start).")
+    w("Wall time of the whole process, alternating: each round runs numpy once and each ddgame binary five times,")
+    w("each first as often as the other; the fastest of each counts. numpy runs with `OPENBLAS_CORETYPE` and")
+    w("`OPENBLAS_L2_SIZE`")
     w("unset in its command only, once with `OPENBLAS_NUM_THREADS=1` (the rounds) and once with OpenBLAS's default")
     w("threads (one run, stopped at 5× the single-thread time): on a busy 2-core machine OpenBLAS's threads spin")
     w("against each other and the default is many times slower, so the ratio is taken against the faster of the two.")
