@@ -81,8 +81,9 @@ impl Predictors {
     /// Cost: one thin QR of the columns × (m+p)L matrix Xᵀ (2·columns·((m+p)L)² flops) and
     /// an SVD of its past block (columns × T_ini(m+p)), then O(q((m+p)L)²) on the triangle
     /// (q = T_ini(m+p) − rank of the past block) and O(p m² T_max³) for the triangular
-    /// solves. Allocates Xᵀ (refused beyond `opts.max_elements`), the triangle, and the G_t
-    /// themselves.
+    /// solves. Allocates Xᵀ (refused beyond `opts.max_elements`; the QR works in it, and the
+    /// triangle is read in place), the re-triangularized future rows (zeroed on another rayon
+    /// worker while the QR runs), and the G_t themselves.
     pub fn new(
         data: &[Trajectory],
         t_ini: usize,
@@ -117,8 +118,25 @@ impl Predictors {
         }
         opts.admit(&format!("data matrix at L = {depth}"), n_rows, c)?;
 
-        let (z, past_sv) = triangle(data, depth, t_ini, c, n_rows, r0_rows)?;
-        let k = z.ncols();
+        let mut xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
+        // The past block's rank is decided on its own singular values, as
+        // [`crate::RankReport`] decides it, not on the triangle's: where that block is rank
+        // deficient, the unpivoted QR leaves its rounding in the dropped part (seen: 37ε·σ_1 in
+        // a 15 × 20 case whose own SVD shows 0.07ε·σ_1), above the default threshold.
+        let past_sv = ddgame_pinv::singular_values(xt.get(.., ..r0_rows))?;
+        let past_rank = rank_of_singular_values(&past_sv, r0_rows, c, opts.tol);
+        let r0 = past_rank.rank;
+        let k = c.min(n_rows);
+        let fut = n_rows - r0_rows;
+        // Z = Rᵀ is read as a transposed view of the factored Xᵀ, not copied; the factor of
+        // `retriangularize` is zeroed on another worker while the QR runs. In a fresh process
+        // every page of a new matrix costs a page fault (2–5 µs here), and R, Rᵀ and that
+        // factor are each about the size of Xᵀ at T_max = 100.
+        let (r, lower) = rayon::join(
+            || qr_r(xt.as_mut(), qr_parallelism(c, n_rows)),
+            || Mat::<f64>::zeros(fut, (k - r0).min(fut)),
+        );
+        let z = r.transpose();
         let z_norm = z.norm_l2();
         let threshold = opts.tol.threshold(n_rows, c, z_norm);
 
@@ -129,15 +147,15 @@ impl Predictors {
             .thin_svd()
             .map_err(|_| ddgame_pinv::PinvError::NoConvergence)?;
         let s: Vec<f64> = (0..kw).map(|j| svd.S()[j]).collect();
-        let past_rank = rank_of_singular_values(&past_sv, r0_rows, c, opts.tol);
-        let r0 = past_rank.rank;
         let basis = svd.U().get(.., ..r0).to_owned();
         let sigma = &s[..r0];
 
         // Future rows in the rotated coordinates: [C1 | C2 | rest]; re-triangularize [C2 | rest].
         let rotated = z.get(r0_rows.., ..kw) * svd.V();
         let c1 = rotated.get(.., ..r0).to_owned();
-        let lower = retriangularize(z.get(r0_rows.., kw..), rotated.get(.., r0..));
+        let lower = retriangularize(z.get(r0_rows.., kw..), rotated.get(.., r0..), lower);
+        // Xᵀ (columns × rows, the largest matrix of the data layer) is not needed from here on.
+        drop(xt);
         let k2 = lower.ncols();
         let tm_max = t_max * m;
         if k2 < tm_max {
@@ -362,31 +380,6 @@ fn predictor_group(
         .collect()
 }
 
-/// Z = Rᵀ from a thin QR of the depth-L data matrix Xᵀ (columns × rows): X = Z Qᵀ; and the
-/// singular values of the past block col(U_p, Y_p) of X itself.
-///
-/// The past block's rank is decided on its own singular values, as [`crate::RankReport`]
-/// decides it, not on the triangle's: where that block is rank deficient, the unpivoted QR
-/// leaves its rounding in the dropped part (seen: 37ε·σ_1 in a 15 × 20 case whose own SVD
-/// shows 0.07ε·σ_1), above the default threshold. Cost O(columns · (T_ini(m+p))²) on top of
-/// the QR; allocates a copy of the past block while its SVD runs.
-fn triangle(
-    data: &[Trajectory],
-    depth: usize,
-    t_ini: usize,
-    c: usize,
-    n_rows: usize,
-    r0_rows: usize,
-) -> Result<(Mat<f64>, Vec<f64>), HankelError> {
-    let mut xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
-    let past_sv = ddgame_pinv::singular_values(xt.get(.., ..r0_rows))?;
-    let k = c.min(n_rows);
-    let r = qr_upper(xt.as_mut(), qr_parallelism(c, n_rows));
-    debug_assert_eq!(r.nrows(), k);
-    drop(xt);
-    Ok((r.transpose().to_owned(), past_sv))
-}
-
 /// Below this many flops the QR runs on one thread. On two cores faer's parallel blocked QR
 /// gained nothing up to 2·10¹⁰ flops (20 000 × 760: 0.336 s either way), lost 1.5–3.6× below
 /// 10⁹ (paper data at T_max = 100, 399 × 510: 6.9 ms on one thread, 17 ms on two) where each
@@ -405,30 +398,34 @@ fn qr_parallelism(rows: usize, cols: usize) -> Par {
     }
 }
 
-/// In-place Householder QR of `a`; returns the upper trapezoidal R (min(rows, cols) × cols).
-fn qr_upper(mut a: faer::MatMut<'_, f64>, par: Par) -> Mat<f64> {
+/// In-place Householder QR of `a`: R (min(rows, cols) × cols, upper trapezoidal) is left in
+/// the leading rows, with the reflectors below its diagonal overwritten by zeros, and returned
+/// as a view of them.
+fn qr_r(mut a: faer::MatMut<'_, f64>, par: Par) -> MatRef<'_, f64> {
     let (rows, cols) = a.shape();
     let k = rows.min(cols);
-    if k == 0 {
-        return Mat::zeros(0, cols);
+    if k > 0 {
+        let bs = qr::recommended_block_size::<f64>(rows, cols);
+        let mut hh = Mat::<f64>::zeros(bs, k);
+        let mut mem = MemBuffer::new(qr::qr_in_place_scratch::<f64>(
+            rows,
+            cols,
+            bs,
+            par,
+            Default::default(),
+        ));
+        qr::qr_in_place(
+            a.rb_mut(),
+            hh.as_mut(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        );
+        for j in 0..k {
+            a.rb_mut().get_mut(j + 1..k, j).fill(0.0);
+        }
     }
-    let bs = qr::recommended_block_size::<f64>(rows, cols);
-    let mut hh = Mat::<f64>::zeros(bs, k);
-    let mut mem = MemBuffer::new(qr::qr_in_place_scratch::<f64>(
-        rows,
-        cols,
-        bs,
-        par,
-        Default::default(),
-    ));
-    qr::qr_in_place(
-        a.rb_mut(),
-        hh.as_mut(),
-        par,
-        MemStack::new(&mut mem),
-        Default::default(),
-    );
-    Mat::from_fn(k, cols, |i, j| if i <= j { a[(i, j)] } else { 0.0 })
+    a.into_const().get(..k, ..)
 }
 
 /// L of an LQ factorization [T | D] = L Q₂ᵀ (fut × min(r + q, fut), lower trapezoidal) of
@@ -442,12 +439,13 @@ fn qr_upper(mut a: faer::MatMut<'_, f64>, par: Par) -> Mat<f64> {
 /// When T has fewer columns than rows, the rows of D below T's last pivot are what remains,
 /// and a small QR of that (fut − r) × q block ends the factorization. With rich exact data
 /// q = T_ini·p − n (1 on the paper's game); with noisy data the past block has full rank and
-/// q = 0: T is already the factor. Allocates the result and a copy of D.
-fn retriangularize(t: MatRef<'_, f64>, d: MatRef<'_, f64>) -> Mat<f64> {
+/// q = 0: T is already the factor. Writes the factor into `lower` (zeros, fut × min(r + q,
+/// fut)) and returns it; allocates a copy of D.
+fn retriangularize(t: MatRef<'_, f64>, d: MatRef<'_, f64>, mut lower: Mat<f64>) -> Mat<f64> {
     let (fut, r) = t.shape();
     let q = d.ncols();
     let width = (r + q).min(fut);
-    let mut lower = Mat::<f64>::zeros(fut, width);
+    debug_assert_eq!(lower.shape(), (fut, width));
     lower.get_mut(.., ..r).copy_from(t);
     let mut dense = d.to_owned();
     let mut w = vec![0.0; fut];
@@ -496,7 +494,7 @@ fn retriangularize(t: MatRef<'_, f64>, d: MatRef<'_, f64>) -> Mat<f64> {
     }
     if r < fut && q > 0 {
         let mut rest = dense.get(r.., ..).transpose().to_owned();
-        let l_rest = qr_upper(rest.as_mut(), Par::Seq);
+        let l_rest = qr_r(rest.as_mut(), Par::Seq);
         lower
             .get_mut(r.., r..)
             .copy_from(l_rest.transpose().get(.., ..width - r));
@@ -605,8 +603,38 @@ pub fn predictors_for_horizon(
 
 #[cfg(test)]
 mod tests {
-    use super::retriangularize;
-    use faer::Mat;
+    use super::{qr_r, retriangularize};
+    use faer::{Mat, Par};
+
+    /// `qr_r` leaves R in place with exact zeros below its diagonal and RᵀR = AᵀA, for tall,
+    /// square and wide A. Tolerance: 8·rows·ε·‖A‖², the Householder QR's backward error.
+    #[test]
+    fn qr_r_leaves_the_triangle_with_zeros_below() {
+        for (rows, cols) in [(9, 4), (6, 6), (4, 9), (1, 3)] {
+            let a = Mat::from_fn(rows, cols, |i, j| {
+                (((i * 13 + j * 5) % 17) as f64 - 8.0) / 3.0
+            });
+            let mut f = a.clone();
+            let r = qr_r(f.as_mut(), Par::Seq);
+            let k = rows.min(cols);
+            assert_eq!(r.shape(), (k, cols));
+            for j in 0..cols {
+                for i in j + 1..k {
+                    assert_eq!(
+                        r[(i, j)],
+                        0.0,
+                        "({rows}, {cols}): R below its diagonal at ({i}, {j})"
+                    );
+                }
+            }
+            let gap = (r.transpose() * r - a.transpose() * &a).norm_max();
+            let tol = 8.0 * rows as f64 * f64::EPSILON * a.norm_l2().powi(2);
+            assert!(
+                gap <= tol,
+                "({rows}, {cols}): |RᵀR − AᵀA| = {gap:e} > {tol:e}"
+            );
+        }
+    }
 
     /// [T | D] = L Q₂ᵀ: L is lower trapezoidal and L Lᵀ = [T | D][T | D]ᵀ to within
     /// 20·fut·ε·‖[T | D]‖², for square and trapezoidal T, no D, and D wider than the rows
@@ -626,7 +654,7 @@ mod tests {
         ] {
             let t = Mat::from_fn(fut, r, |i, j| if j <= i { entry(i, j, 1) } else { 0.0 });
             let d = Mat::from_fn(fut, q, |i, j| entry(i, j, 2));
-            let l = retriangularize(t.as_ref(), d.as_ref());
+            let l = retriangularize(t.as_ref(), d.as_ref(), Mat::zeros(fut, (r + q).min(fut)));
             assert_eq!(l.shape(), (fut, (r + q).min(fut)));
             for j in 0..l.ncols() {
                 for i in 0..j {
