@@ -6,6 +6,7 @@ use clap::Parser;
 use ddgame_cli::commands::{self, Cli};
 
 fn main() -> ExitCode {
+    tune_allocator();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -23,3 +24,20 @@ fn main() -> ExitCode {
         }
     }
 }
+
+/// glibc's malloc gives every block above 128 KiB (then above a threshold that grows with the
+/// blocks freed) a fresh `mmap` and unmaps it on free, so that each new matrix pays a page fault
+/// per 4 KiB page (2–5 µs on the machine of docs/benchmarks.md), hundreds per command. Blocks up
+/// to 32 MiB (glibc's largest threshold) now come from the heap, and freed memory is kept for
+/// the next ones rather than returned at once; larger blocks are mapped and unmapped as before.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn tune_allocator() {
+    // SAFETY: mallopt only sets malloc's parameters, and no other thread exists yet.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 256 << 20);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn tune_allocator() {}
