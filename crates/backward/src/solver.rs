@@ -364,6 +364,13 @@ impl Solver {
         self.solved
     }
 
+    fn assert_solved(&self) {
+        assert!(
+            self.solved > 0,
+            "no successful solve: the last one failed or none ran"
+        );
+    }
+
     /// K_t of the last solve (m × d_{t−1}; a row-major view, K_tᵀ is what is stored).
     pub fn k(&self, t: usize) -> MatRef<'_, f64> {
         assert!(
@@ -384,9 +391,18 @@ impl Solver {
         self.l.col(t - 1)
     }
 
-    /// J^{i*} = ½ U_0ᵀ P^i_1 U_0 + (S^i_1)ᵀ U_0 + w^i_1 (Theorem 2) at the window `u0`.
+    /// J^{i*} = ½ U_0ᵀ P^i_1 U_0 + (S^i_1)ᵀ U_0 + w^i_1 (Theorem 2) at the window `u0` (d_0
+    /// entries) after the last successful solve. Panics without one, as [`Solver::k`] does: the
+    /// buffers of a failed solve hold a partial recursion, not a value.
     pub fn cost(&self, player: usize, u0: ColRef<'_, f64>) -> f64 {
+        self.assert_solved();
         let d = self.dims.d(1);
+        assert_eq!(
+            u0.nrows(),
+            d,
+            "the window has {} entries, d_0 = {d}",
+            u0.nrows()
+        );
         let (p, s) = (self.p[player].as_ref(), &self.s[player]);
         let mut quad = 0.0;
         for c in 0..d {
@@ -398,8 +414,9 @@ impl Solver {
         0.5 * self.scale[player] * quad + (0..d).map(|c| s[c] * u0[c]).sum::<f64>() + self.w[player]
     }
 
-    /// P^i_1 (full, symmetric), S^i_1, w^i_1 of the last solve.
+    /// P^i_1 (full, symmetric), S^i_1, w^i_1 of the last successful solve (panics without one).
     pub fn value(&self, player: usize) -> (Mat<f64>, Col<f64>, f64) {
+        self.assert_solved();
         let d = self.dims.d(1);
         let p = self.p[player].as_ref();
         let scale = self.scale[player];
@@ -940,6 +957,33 @@ mod tests {
             l: (1..=s.horizon()).map(|t| s.l(t).to_owned()).collect(),
             values: (0..s.dims.inputs.len()).map(|i| s.value(i)).collect(),
         }
+    }
+
+    /// The value and the cost exist only after a successful solve; before one (or after a
+    /// failed one, which resets the count first) they panic instead of reading the buffers.
+    #[test]
+    #[should_panic(expected = "no successful solve")]
+    fn cost_needs_a_successful_solve() {
+        let dims = Dims {
+            inputs: vec![1, 1],
+            outputs: 2,
+            t_ini: 2,
+            t_max: 3,
+        };
+        let s = Solver::new(dims.clone(), SolverSettings::default());
+        s.cost(0, Col::<f64>::zeros(dims.d(1)).as_ref());
+    }
+
+    #[test]
+    #[should_panic(expected = "no successful solve")]
+    fn value_needs_a_successful_solve() {
+        let dims = Dims {
+            inputs: vec![1],
+            outputs: 1,
+            t_ini: 1,
+            t_max: 2,
+        };
+        Solver::new(dims, SolverSettings::default()).value(0);
     }
 
     #[test]
