@@ -5,9 +5,9 @@ default:
 
 # Build the release binary, target/release-static/ddgame: linked statically (glibc and libgcc's
 # unwinder included), which only the final link can ask for, so `cargo rustc` gives the flag to
-# that crate alone (the alias `cargo release-static`, in .cargo/config.toml). On the 2-vCPU benchmark VM a whole `sweep` process runs 0.91–0.98× as long as
-# with `cargo build --release`'s dynamically linked target/release/ddgame (medians of paired
-# runs, docs/benchmarks.md).
+# that crate alone (the alias `cargo release-static`, in .cargo/config.toml). On the 2-vCPU
+# benchmark VM a whole `sweep` process runs 0.91–0.98× as long as with `cargo build --release`'s
+# dynamically linked target/release/ddgame (medians of paired runs, docs/benchmarks.md).
 # Needs the static C library (libc.a: Debian's libc6-dev, Fedora's glibc-static); where the target
 # ignores crt-static (macOS), this is the ordinary build.
 build:

@@ -342,8 +342,7 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
         ratio = r["numpy"] / r["ddgame"]
         goal = 300 if r["t_max"] == 50 else 1000
         ok = "pass" if ratio >= goal else "**fail**"
-        which = " (release binary)" if "ddgame_dynamic" in r else ""
-        w(f"| whole process, `sweep --t-max {r['t_max']} --method backward`{which} vs numpy baseline | "
+        w(f"| whole process, `sweep --t-max {r['t_max']} --method backward` (release binary) vs numpy baseline | "
           f"{fmt_t(r['ddgame'])} vs {fmt_t(r['numpy'])}: **{ratio:.0f}×** | ≥ {goal}× | {ok} |")
     w("")
     w("What each ratio compares:")
@@ -475,15 +474,11 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
     w("## Whole process against the numpy baseline")
     w("")
     w("`/work/shared/bench/numpy_baseline.py` (Algorithm 1 per horizon, one `np.linalg.pinv` per stage) against")
-    # Reports from before the release binary timed only `cargo build`'s.
-    static = bool(proc) and all("ddgame_dynamic" in r for r in proc)
-    binary = "target/release-static/ddgame" if static else "target/release/ddgame"
-    w(f"`{binary} sweep testdata/paper/problem.json --t-max T --method backward --quiet` (which also checks")
+    w("`target/release-static/ddgame sweep testdata/paper/problem.json --t-max T --method backward --quiet` (which also checks")
     w("the data, builds the predictors, plays 1000 closed-loop steps per horizon, solves the infinite-horizon")
     w("known game and prints the JSON).")
-    if static:
-        w("That is the release binary of `just build`, linked statically; beside it runs `target/release/ddgame`, the")
-        w("same code as `cargo build --release` links it (dynamically: the loader, glibc and libgcc_s at every start).")
+    w("That is the release binary of `just build`, linked statically; beside it runs `target/release/ddgame`, the")
+    w("same code as `cargo build --release` links it (dynamically: the loader, glibc and libgcc_s at every start).")
     w("Wall time of the whole process, alternating: each round runs numpy once and each ddgame binary five times,")
     w("each first as often as the other; the fastest of each counts. numpy runs with `OPENBLAS_CORETYPE` and")
     w("`OPENBLAS_L2_SIZE`")
@@ -505,8 +500,7 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
         w("| --- | --- | --- | --- | --- | --- | --- | --- |")
         for r in proc:
             dflt = fmt_t(r['numpy_default_threads']) if r['numpy_default_threads'] else f"> {fmt_t(r['numpy_default_limit'])} (stopped)"
-            dyn = (f"{fmt_t(r['ddgame_dynamic'])}, {fmt_t(r['ddgame_dynamic_median'])}, {r['numpy'] / r['ddgame_dynamic']:.0f}×"
-                   if "ddgame_dynamic" in r else "not timed")
+            dyn = f"{fmt_t(r['ddgame_dynamic'])}, {fmt_t(r['ddgame_dynamic_median'])}, {r['numpy'] / r['ddgame_dynamic']:.0f}×"
             w(f"| {r['t_max']} | {fmt_t(r['numpy_1thread'])} | {dflt} | {fmt_t(r['numpy_sweep'])} | {fmt_t(r['ddgame'])} | "
               f"{fmt_t(r['ddgame_median'])} | **{r['numpy'] / r['ddgame']:.0f}×** | {dyn} |")
         w("")

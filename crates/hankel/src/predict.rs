@@ -130,8 +130,9 @@ impl Predictors {
         let fut = n_rows - r0_rows;
         // Z = Rᵀ is read as a transposed view of the factored Xᵀ, not copied; the factor of
         // `retriangularize` is zeroed on another worker while the QR runs. In a fresh process
-        // every page of a new matrix costs a page fault (2–5 µs here), and R, Rᵀ and that
-        // factor are each about the size of Xᵀ at T_max = 100.
+        // every page of a new matrix costs a page fault (2–5 µs on the machine of
+        // docs/benchmarks.md), and R, Rᵀ and that factor are each about the size of Xᵀ at
+        // T_max = 100.
         let (r, lower) = rayon::join(
             || qr_r(xt.as_mut(), qr_parallelism(c, n_rows)),
             || Mat::<f64>::zeros(fut, (k - r0).min(fut)),
