@@ -17,8 +17,9 @@ pub struct ClosedLoop {
     pub spectral_radius: f64,
     /// True when that radius is ≥ 1: the closed loop diverges.
     pub divergent: bool,
-    /// Steps simulated: fewer than asked when the costs overflowed (without recording) or the
-    /// inputs or outputs left the floating-point range.
+    /// Steps whose costs are in the sums (simulated, or repeating earlier ones to the bit):
+    /// fewer than asked when the costs overflowed (without recording) or the inputs or outputs
+    /// left the floating-point range.
     pub steps: usize,
 }
 
@@ -39,8 +40,9 @@ pub type InputsOutputs = (Mat<f64>, Mat<f64>);
 /// Simulates `steps` steps from the window `z0` with the stacked gains (K, L), all players
 /// together (rows in player order), and returns the costs; with `record`, also the inputs
 /// (steps × m) and outputs (steps × p), cut at the last finite step. Cost: O(steps · d_0 (m + p))
-/// plus one d_0 × d_0 eigenvalue problem; the loop runs as a batch of [`LANES`] whose other
-/// lanes repeat it, so [`closed_loops`] is the call for several gains.
+/// plus one d_0 × d_0 eigenvalue problem, and only O(N) per step once the loop repeats itself
+/// (see `simulate`); the loop runs as a batch of [`LANES`] whose other lanes repeat it, so
+/// [`closed_loops`] is the call for several gains.
 pub fn closed_loop(
     w: &WindowDynamics,
     costs: Costs<'_>,
@@ -50,7 +52,7 @@ pub fn closed_loop(
     steps: usize,
     record: bool,
 ) -> (ClosedLoop, Option<InputsOutputs>) {
-    let (mut loops, traj) = simulate(w, costs, &[(k, l)], z0, steps, record);
+    let (mut loops, traj) = simulate(w, costs, &[(k, l)], z0, steps, record, true);
     (loops.remove(0), traj)
 }
 
@@ -65,7 +67,7 @@ pub fn closed_loops(
 ) -> Vec<ClosedLoop> {
     gains
         .chunks(LANES)
-        .flat_map(|batch| simulate(w, costs, batch, z0, steps, false).0)
+        .flat_map(|batch| simulate(w, costs, batch, z0, steps, false, true).0)
         .collect()
 }
 
@@ -78,16 +80,26 @@ struct LaneState {
     left_range: bool,
     /// The costs overflowed: further steps cannot change them.
     overflowed: bool,
+    /// The loop repeats itself, and the costs of all its steps are in the sums.
+    settled: bool,
 }
 
 impl LaneState {
     fn running(&self) -> bool {
-        !(self.left_range || self.overflowed)
+        !(self.left_range || self.overflowed || self.settled)
     }
 }
 
 /// The closed loops of up to [`LANES`] gains, each lane as a loop of its own would run; with
 /// `record` (one gain only), also its inputs and outputs.
+///
+/// With `settle`, a lane that repeats itself at the end of a chunk ([`repeats_after`]: its
+/// next window is, to the bit, the window P steps before) is simulated no further: every later
+/// step repeats the step P before it, so only the discounted sums move, and
+/// [`finish_periodic`] adds them up with the operations of [`add_chunk_costs`]. The results
+/// are the same bits as without `settle`. Each step depends only on its window, so this is
+/// exact whatever the dynamics; on the paper's data the stable loops repeat (with periods of
+/// 1–8 steps) at the end of the first chunk of 128 steps.
 fn simulate(
     w: &WindowDynamics,
     costs: Costs<'_>,
@@ -95,6 +107,7 @@ fn simulate(
     z0: ColRef<'_, f64>,
     steps: usize,
     record: bool,
+    settle: bool,
 ) -> (Vec<ClosedLoop>, Option<InputsOutputs>) {
     let lanes = gains.len();
     assert!((1..=LANES).contains(&lanes), "1 to {LANES} gains per batch");
@@ -160,6 +173,50 @@ fn simulate(
                 }
                 for r in 0..p {
                     ty[(chunk_start + k, r)] = uy[m + r][0];
+                }
+            }
+        }
+        if settle && chunk_start + chunk < steps {
+            let last = t_ini + chunk - 1;
+            let period: [Option<usize>; LANES] = std::array::from_fn(|lane| {
+                (state[lane].running() && len[lane] == chunk)
+                    .then(|| repeats_after(&hist, last, lane))
+                    .flatten()
+            });
+            if let Some(longest) = period.iter().flatten().max().copied() {
+                // Stage costs of the steps `back` = 0..longest before the last, every lane.
+                let mut e = vec![[0.0; LANES]; p];
+                let stage: Vec<Vec<Lane>> = (0..longest)
+                    .map(|back| {
+                        let (us, ys) = hist.step(last - back).split_at(m);
+                        (0..n)
+                            .map(|i| stage_cost(&terms, i, us, ys, &mut e))
+                            .collect()
+                    })
+                    .collect();
+                for (lane, st) in state.iter_mut().enumerate() {
+                    let Some(period) = period[lane] else { continue };
+                    let from = st.done;
+                    (st.done, st.overflowed) = finish_periodic(
+                        &terms,
+                        &mut sums,
+                        &stage[..period],
+                        lane,
+                        from..steps,
+                        !record,
+                    );
+                    st.settled = true;
+                    if let Some((tu, ty)) = traj.as_mut() {
+                        for k in from..st.done {
+                            let uy = hist.step(last - back_in_period(k - from, period));
+                            for r in 0..m {
+                                tu[(k, r)] = uy[r][lane];
+                            }
+                            for r in 0..p {
+                                ty[(k, r)] = uy[m + r][lane];
+                            }
+                        }
+                    }
                 }
             }
         }
@@ -290,17 +347,7 @@ fn add_chunk_costs(
         let (us, ys) = hist.step(hist.t_ini + k).split_at(hist.m);
         let on: [bool; LANES] = std::array::from_fn(|lane| k < len[lane]);
         for i in 0..terms.output.len() {
-            // Stage cost of player i in every lane; the ½ comes with the discount below.
-            for (ea, (ya, la)) in e.iter_mut().zip(ys.iter().zip(&terms.reference[i])) {
-                *ea = std::array::from_fn(|lane| ya[lane] - la);
-            }
-            let mut s = [0.0; LANES];
-            for &(a, b, q) in &terms.output[i] {
-                s = quad_term(s, &e[a], q, &e[b]);
-            }
-            for &(a, b, r) in &terms.input[i] {
-                s = quad_term(s, &us[a], r, &us[b]);
-            }
+            let s = stage_cost(terms, i, us, ys, &mut e);
             let (acc, disc, delta) = (&mut sums.acc[i], &mut sums.disc[i], terms.discount[i]);
             if k < all_on {
                 *acc = std::array::from_fn(|lane| acc[lane] + 0.5 * disc[lane] * s[lane]);
@@ -333,6 +380,77 @@ fn add_chunk_costs(
         }
     }
     overflowed
+}
+
+/// Player i's stage cost in every lane, (y − l^i)ᵀ Q^i (y − l^i) + Σ_j (u^j)ᵀ R^{ij} u^j term
+/// by term in the order of [`CostTerms`]; the ½ comes with the discount. `e`: p lanes of scratch.
+#[inline(always)]
+fn stage_cost(terms: &CostTerms, i: usize, us: &[Lane], ys: &[Lane], e: &mut [Lane]) -> Lane {
+    for (ea, (ya, la)) in e.iter_mut().zip(ys.iter().zip(&terms.reference[i])) {
+        *ea = std::array::from_fn(|lane| ya[lane] - la);
+    }
+    let mut s = [0.0; LANES];
+    for &(a, b, q) in &terms.output[i] {
+        s = quad_term(s, &e[a], q, &e[b]);
+    }
+    for &(a, b, r) in &terms.input[i] {
+        s = quad_term(s, &us[a], r, &us[b]);
+    }
+    s
+}
+
+/// The shortest period P ≤ [`MAX_PERIOD`] after which lane `lane` repeats itself from step
+/// `last` of the history on: its next window (the T_ini steps up to `last`) is the window P
+/// steps before, so that every later step is the step P before it, to the bit.
+fn repeats_after(hist: &History, last: usize, lane: usize) -> Option<usize> {
+    let t_ini = hist.t_ini;
+    // The compared windows reach back to step last + 1 − T_ini − P of the history.
+    let reach = (last + 1).saturating_sub(t_ini).min(MAX_PERIOD);
+    (1..=reach).find(|&period| {
+        (last + 1 - t_ini..=last).all(|at| {
+            hist.step(at)
+                .iter()
+                .zip(hist.step(at - period))
+                .all(|(a, b)| a[lane].to_bits() == b[lane].to_bits())
+        })
+    })
+}
+
+/// Periods [`repeats_after`] looks for. At the end of the first chunk of 128 steps the paper's
+/// stable loops repeat with periods of 1 to 8 steps, a few only later.
+const MAX_PERIOD: usize = 64;
+
+/// Steps back from the last simulated one of the step `j` steps into the repetition.
+fn back_in_period(j: usize, period: usize) -> usize {
+    period - 1 - j % period
+}
+
+/// The steps `todo` of a lane that repeats itself with period P = stage.len(): step j of them
+/// has the stage costs (per player) `stage[back_in_period(j, P)]`, and the running sums move as
+/// [`add_chunk_costs`] moves them, term for term. With `stop_on_overflow` the lane stops at the
+/// first step whose sums are not finite. Returns the steps now done and whether the sums
+/// overflowed. O(N) per step; allocates nothing.
+fn finish_periodic(
+    terms: &CostTerms,
+    sums: &mut RunningSums,
+    stage: &[Vec<Lane>],
+    lane: usize,
+    todo: std::ops::Range<usize>,
+    stop_on_overflow: bool,
+) -> (usize, bool) {
+    let (from, to) = (todo.start, todo.end);
+    for k in todo {
+        let s = &stage[back_in_period(k - from, stage.len())];
+        for (i, si) in s.iter().enumerate() {
+            let (acc, disc) = (&mut sums.acc[i][lane], &mut sums.disc[i][lane]);
+            *acc += 0.5 * *disc * si[lane];
+            *disc *= terms.discount[i];
+        }
+        if stop_on_overflow && sums.acc.iter().any(|c| !c[lane].is_finite()) {
+            return (k + 1, true);
+        }
+    }
+    (to, false)
 }
 
 /// probe + x·0 lane by lane: x·0 is ±0 for a finite x and NaN otherwise, so a probe summed
@@ -490,7 +608,104 @@ fn spectral_radius(w: &WindowDynamics, k: MatRef<'_, f64>) -> f64 {
 
 #[cfg(test)]
 mod tests {
-    use super::{Lane, StepLanes, StepMap, LANES};
+    use super::{
+        repeats_after, simulate, History, InputsOutputs, Lane, StepLanes, StepMap, CHUNK, LANES,
+    };
+    use crate::{window_gains, WindowDynamics};
+    use ddgame_hankel::{predictors_for_horizon, RankOptions};
+    use ddgame_testkit::paper_game;
+    use faer::Mat;
+
+    /// A history of one-entry steps (m = 1, p = 0) with the given values in lane 0.
+    fn history(t_ini: usize, values: &[f64]) -> History {
+        History {
+            t_ini,
+            m: 1,
+            p: 0,
+            uy: values.iter().map(|&v| [v; LANES]).collect(),
+        }
+    }
+
+    #[test]
+    fn a_window_seen_before_is_found_with_its_shortest_period() {
+        // Period 3 from the start: the window of the step after the last (its last 2 steps)
+        // is the window 3 steps before, and no shorter period fits.
+        let cyclic = [1.0, 2.0, 3.0, 1.0, 2.0, 3.0, 1.0, 2.0];
+        assert_eq!(repeats_after(&history(2, &cyclic), 7, 0), Some(3));
+        // A constant tail: period 1 once T_ini + 1 steps agree, not before.
+        let settling = [5.0, 4.0, 3.0, 3.0, 3.0];
+        assert_eq!(repeats_after(&history(2, &settling), 4, 0), Some(1));
+        assert_eq!(repeats_after(&history(3, &settling), 4, 0), None);
+        // Bits, not values: −0 is not 0.
+        let signed = [0.0, -0.0, 0.0, -0.0, 0.0];
+        assert_eq!(repeats_after(&history(1, &signed), 4, 0), Some(2));
+        // No step repeats.
+        let growing: Vec<f64> = (0..40).map(|k| k as f64).collect();
+        assert_eq!(repeats_after(&history(2, &growing), 39, 0), None);
+        // Only the steps up to `last` count.
+        assert_eq!(repeats_after(&history(2, &cyclic), 4, 0), Some(3));
+    }
+
+    /// The first step from which a recorded loop repeats itself with a period ≤ 64, if any.
+    fn repeats_from(traj: &InputsOutputs, t_ini: usize) -> Option<usize> {
+        let (u, y) = traj;
+        let row = |k: usize| -> Vec<u64> {
+            (0..u.ncols())
+                .map(|c| u[(k, c)].to_bits())
+                .chain((0..y.ncols()).map(|c| y[(k, c)].to_bits()))
+                .collect()
+        };
+        (t_ini..u.nrows()).find(|&last| {
+            (1..=64.min(last + 1 - t_ini))
+                .any(|period| (last + 1 - t_ini..=last).all(|at| row(at) == row(at - period)))
+        })
+    }
+
+    /// Loops that repeat themselves give the same bits with and without `settle`: costs,
+    /// radius, steps and the recorded inputs and outputs, for step counts around the chunk's
+    /// length and for a loop (T = 1) whose costs overflow.
+    #[test]
+    fn settled_loops_give_the_bits_of_loops_simulated_to_the_end() {
+        let (game, t_max, opts) = (paper_game(500, 1), 2 * LANES + 3, RankOptions::default());
+        let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, t_max, &opts).unwrap();
+        let (w, z0) = (WindowDynamics::new(&pred), game.initial.stacked());
+        let gains = window_gains(&pred, game.costs(), t_max, 1e12).unwrap();
+        let pairs: Vec<_> = (1..=t_max).map(|t| (gains.k(t), gains.l(t))).collect();
+        // Debug prints every f64 so that it reads back to the same bits (−0 included).
+        let bits = |x: &dyn std::fmt::Debug| format!("{x:?}");
+        let mut repeating = 0;
+        for steps in [1, CHUNK - 1, CHUNK, CHUNK + 1, 1000, 10_000] {
+            for (b, batch) in pairs.chunks(LANES).enumerate() {
+                let run =
+                    |settle| simulate(&w, game.costs(), batch, z0.as_ref(), steps, false, settle);
+                assert_eq!(
+                    bits(&run(true)),
+                    bits(&run(false)),
+                    "{steps} steps, batch {b}"
+                );
+            }
+            for (t, pair) in pairs.iter().enumerate() {
+                let run =
+                    |settle| simulate(&w, game.costs(), &[*pair], z0.as_ref(), steps, true, settle);
+                let (settled, plain) = (run(true), run(false));
+                assert_eq!(
+                    bits(&settled),
+                    bits(&plain),
+                    "T = {}, {steps} steps, recorded",
+                    t + 1
+                );
+                let traj: &(Mat<f64>, Mat<f64>) = plain.1.as_ref().unwrap();
+                if steps == 1000 && repeats_from(traj, game.t_ini).is_some_and(|k| k < CHUNK) {
+                    repeating += 1;
+                }
+            }
+        }
+        // The settled path is taken: most of these loops repeat within the first chunk.
+        assert!(
+            repeating >= t_max / 2,
+            "{repeating} of {t_max} loops repeat within {CHUNK} steps"
+        );
+    }
 
     /// Every width, the constant ones and the general one, adds each row of each lane in the
     /// order of a dot product of that row: the results agree to the bit.
