@@ -98,8 +98,8 @@ impl LaneState {
 /// step repeats the step P before it, so only the discounted sums move, and
 /// [`finish_periodic`] adds them up with the operations of [`add_chunk_costs`]. The results
 /// are the same bits as without `settle`. Each step depends only on its window, so this is
-/// exact whatever the dynamics; on the paper's data the stable loops repeat (with periods of
-/// 1–8 steps) at the end of the first chunk of 128 steps.
+/// exact whatever the dynamics. In the paper's sweep T = 1..50, 50 of the 56 lanes repeat at the
+/// end of the first chunk of 128 steps, with periods of 1 to 10 steps.
 fn simulate(
     w: &WindowDynamics,
     costs: Costs<'_>,
@@ -416,8 +416,7 @@ fn repeats_after(hist: &History, last: usize, lane: usize) -> Option<usize> {
     })
 }
 
-/// Periods [`repeats_after`] looks for. At the end of the first chunk of 128 steps the paper's
-/// stable loops repeat with periods of 1 to 8 steps, a few only later.
+/// Periods [`repeats_after`] looks for; the paper's loops repeat with periods of 1 to 10.
 const MAX_PERIOD: usize = 64;
 
 /// Steps back from the last simulated one of the step `j` steps into the repetition.
@@ -429,7 +428,11 @@ fn back_in_period(j: usize, period: usize) -> usize {
 /// has the stage costs (per player) `stage[back_in_period(j, P)]`, and the running sums move as
 /// [`add_chunk_costs`] moves them, term for term. With `stop_on_overflow` the lane stops at the
 /// first step whose sums are not finite. Returns the steps now done and whether the sums
-/// overflowed. O(N) per step; allocates nothing.
+/// overflowed.
+///
+/// The steps end early once no term can move a sum any more ([`sums_frozen`]): the sums are
+/// then final, to the bit. With the paper's discounts (0.8, 0.9) that happens 320–340 steps
+/// into a loop. O(N) per step; allocates the lane's P × N stage costs and sums.
 fn finish_periodic(
     terms: &CostTerms,
     sums: &mut RunningSums,
@@ -438,19 +441,64 @@ fn finish_periodic(
     todo: std::ops::Range<usize>,
     stop_on_overflow: bool,
 ) -> (usize, bool) {
-    let (from, to) = (todo.start, todo.end);
+    let (period, n) = (stage.len(), terms.discount.len());
+    // This lane's numbers, contiguous: costs by steps back, then player.
+    let costs: Vec<f64> = stage
+        .iter()
+        .flat_map(|s| s.iter().map(|c| c[lane]))
+        .collect();
+    let largest: Vec<f64> = (0..n)
+        .map(|i| {
+            (0..period)
+                .map(|b| costs[b * n + i].abs())
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    let mut acc: Vec<f64> = sums.acc.iter().map(|c| c[lane]).collect();
+    let mut disc: Vec<f64> = sums.disc.iter().map(|c| c[lane]).collect();
+    let mut back = back_in_period(0, period);
+    let mut result = (todo.end, false);
     for k in todo {
-        let s = &stage[back_in_period(k - from, stage.len())];
-        for (i, si) in s.iter().enumerate() {
-            let (acc, disc) = (&mut sums.acc[i][lane], &mut sums.disc[i][lane]);
-            *acc += 0.5 * *disc * si[lane];
-            *disc *= terms.discount[i];
+        if sums_frozen(&acc, &disc, &largest, &terms.discount) {
+            break;
         }
-        if stop_on_overflow && sums.acc.iter().any(|c| !c[lane].is_finite()) {
-            return (k + 1, true);
+        let s = &costs[back * n..(back + 1) * n];
+        for i in 0..n {
+            acc[i] += 0.5 * disc[i] * s[i];
+            disc[i] *= terms.discount[i];
         }
+        if stop_on_overflow && !acc.iter().all(|c| c.is_finite()) {
+            result = (k + 1, true);
+            break;
+        }
+        back = if back == 0 { period - 1 } else { back - 1 };
     }
-    (to, false)
+    for i in 0..n {
+        (sums.acc[i][lane], sums.disc[i][lane]) = (acc[i], disc[i]);
+    }
+    result
+}
+
+/// True when no later step can change any sum: for each player, every term (½·disc)·s, with
+/// |s| ≤ `largest` (the stage costs of the period) and disc non-increasing (discount in
+/// (0, 1]), is below a quarter of an ulp of the sum, so that adding it rounds back to the sum.
+/// |acc|·2^-54 is at most ulp(acc)/2 and, when acc is a power of two (the neighbor below is
+/// then ulp/2 away), exactly ulp/4; rounding is monotone, so the bound of the largest term
+/// bounds every term of every later step, and the sum does not move, so neither does the
+/// bound. Sums near the subnormal range never count as frozen.
+fn sums_frozen(acc: &[f64], disc: &[f64], largest: &[f64], discount: &[f64]) -> bool {
+    const TWO_M54: f64 = 1.0 / (1u64 << 54) as f64;
+    acc.iter()
+        .zip(disc)
+        .zip(largest.iter().zip(discount))
+        .all(|((&a, &dc), (&s, &delta))| {
+            a.is_finite()
+                && a.abs() >= f64::MIN_POSITIVE / TWO_M54
+                && s.is_finite()
+                && delta > 0.0
+                && delta <= 1.0
+                && 0.5 * dc * s < a.abs() * TWO_M54
+        })
 }
 
 /// probe + x·0 lane by lane: x·0 is ±0 for a finite x and NaN otherwise, so a probe summed
@@ -646,6 +694,62 @@ mod tests {
         assert_eq!(repeats_after(&history(2, &cyclic), 4, 0), Some(3));
     }
 
+    /// Wherever `sums_frozen` says so, adding any term the bound covers leaves the sum as it is:
+    /// sums of many magnitudes, powers of two among them (the neighbor below is closer there),
+    /// terms of both signs up to the bound, and the bound itself just missed or just met.
+    #[test]
+    fn a_frozen_sum_is_moved_by_no_term_within_the_bound() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let (mut frozen, mut open) = (0, 0);
+        for case in 0..200_000 {
+            let exponent = (next() % 1200) as i32 - 600;
+            let mantissa = if case % 4 == 0 {
+                1.0
+            } else {
+                1.0 + (next() >> 12) as f64 / (1u64 << 52) as f64
+            };
+            let acc = mantissa * 2f64.powi(exponent) * if case % 3 == 0 { -1.0 } else { 1.0 };
+            let largest =
+                2f64.powi((next() % 200) as i32 - 100) * (1.0 + (next() % 1000) as f64 / 1000.0);
+            let bound = acc.abs() / (1u64 << 54) as f64;
+            // disc around the point where (½·disc)·largest meets the bound.
+            let disc = 2.0 * bound / largest * (1.0 + ((next() % 2001) as f64 - 1000.0) * 1e-15);
+            if !(disc > 0.0 && disc <= 1.0) {
+                continue;
+            }
+            let delta = [0.7];
+            if super::sums_frozen(&[acc], &[disc], &[largest], &delta) {
+                frozen += 1;
+                for s in [largest, -largest, largest * 0.999_999, -largest * 0.75] {
+                    let term = 0.5 * disc * s;
+                    assert_eq!(
+                        (acc + term).to_bits(),
+                        acc.to_bits(),
+                        "acc {acc:e}, term {term:e}"
+                    );
+                }
+            } else {
+                open += 1;
+            }
+        }
+        assert!(frozen > 1000 && open > 1000, "{frozen} frozen, {open} not");
+        // Never frozen: a sum near the subnormal range, an infinite cost, a discount above 1.
+        assert!(!super::sums_frozen(&[1e-300], &[1e-300], &[1.0], &[0.5]));
+        assert!(!super::sums_frozen(
+            &[1.0],
+            &[1e-30],
+            &[f64::INFINITY],
+            &[0.5]
+        ));
+        assert!(!super::sums_frozen(&[1.0], &[1e-30], &[1.0], &[1.5]));
+    }
+
     /// The first step from which a recorded loop repeats itself with a period ≤ 64, if any.
     fn repeats_from(traj: &InputsOutputs, t_ini: usize) -> Option<usize> {
         let (u, y) = traj;
@@ -666,7 +770,7 @@ mod tests {
     /// length and for a loop (T = 1) whose costs overflow.
     #[test]
     fn settled_loops_give_the_bits_of_loops_simulated_to_the_end() {
-        let (game, t_max, opts) = (paper_game(500, 1), 2 * LANES + 3, RankOptions::default());
+        let (mut game, t_max, opts) = (paper_game(500, 1), 2 * LANES + 3, RankOptions::default());
         let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, t_max, &opts).unwrap();
         let (w, z0) = (WindowDynamics::new(&pred), game.initial.stacked());
         let gains = window_gains(&pred, game.costs(), t_max, 1e12).unwrap();
@@ -674,7 +778,22 @@ mod tests {
         // Debug prints every f64 so that it reads back to the same bits (−0 included).
         let bits = |x: &dyn std::fmt::Debug| format!("{x:?}");
         let mut repeating = 0;
-        for steps in [1, CHUNK - 1, CHUNK, CHUNK + 1, 1000, 10_000] {
+        // The paper's discounts (0.8, 0.9); none (the sums never freeze); one fast, one slow.
+        for (discounts, steps) in [
+            (None, 1),
+            (None, CHUNK - 1),
+            (None, CHUNK),
+            (None, CHUNK + 1),
+        ]
+        .into_iter()
+        .chain([(None, 1000), (None, 10_000), (Some([1.0, 1.0]), 3000)])
+        .chain([(Some([0.3, 0.99]), 3000)])
+        {
+            if let Some(d) = discounts {
+                for (pl, d) in game.players.iter_mut().zip(d) {
+                    pl.discount = d;
+                }
+            }
             for (b, batch) in pairs.chunks(LANES).enumerate() {
                 let run =
                     |settle| simulate(&w, game.costs(), batch, z0.as_ref(), steps, false, settle);
@@ -695,7 +814,10 @@ mod tests {
                     t + 1
                 );
                 let traj: &(Mat<f64>, Mat<f64>) = plain.1.as_ref().unwrap();
-                if steps == 1000 && repeats_from(traj, game.t_ini).is_some_and(|k| k < CHUNK) {
+                if discounts.is_none()
+                    && steps == 1000
+                    && repeats_from(traj, game.t_ini).is_some_and(|k| k < CHUNK)
+                {
                     repeating += 1;
                 }
             }
