@@ -644,14 +644,7 @@ fn simulate_chunk(map: &StepLanes, hist: &mut History, chunk: usize, len: &mut [
 /// ρ(Uᵀ (F + E K) U): the closed loop restricted to B_{T_ini}, which it leaves invariant.
 fn spectral_radius(w: &WindowDynamics, k: MatRef<'_, f64>) -> f64 {
     let a_cl = &w.f + &w.e * k;
-    let restricted = w.basis.transpose() * (&a_cl * &w.basis);
-    if restricted.nrows() == 0 {
-        return 0.0;
-    }
-    match restricted.eigenvalues() {
-        Ok(ev) => ev.iter().map(|z| z.norm()).fold(0.0, f64::max),
-        Err(_) => f64::NAN,
-    }
+    crate::small::spectral_radius(w.basis.transpose() * (&a_cl * &w.basis))
 }
 
 #[cfg(test)]

@@ -22,6 +22,7 @@ mod closed_loop;
 mod error;
 mod gains;
 mod play;
+mod small;
 mod sweep;
 mod window;
 mod window_recursion;

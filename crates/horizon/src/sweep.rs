@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::closed_loop::{closed_loops, LANES};
 use crate::gains::{backward_gains, window_gains, FirstStageGains};
+use crate::small::largest_singular_value;
 use crate::window::WindowDynamics;
 use crate::HorizonError;
 
@@ -205,9 +206,6 @@ fn change(g: &FirstStageGains, costs: Costs<'_>, offsets: &[usize], idx: usize) 
         .players
         .iter()
         .enumerate()
-        .map(|(i, pl)| {
-            let rows = diff.get(offsets[i]..offsets[i] + pl.inputs, ..);
-            rows.singular_values().map(|s| s[0]).unwrap_or(f64::NAN)
-        })
+        .map(|(i, pl)| largest_singular_value(diff.get(offsets[i]..offsets[i] + pl.inputs, ..)))
         .fold(0.0, f64::max)
 }
