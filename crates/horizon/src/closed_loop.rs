@@ -1,7 +1,10 @@
 //! Closed-loop play on the data-driven one-step predictor, and its costs (interface.md).
 
 use ddgame_game::Costs;
-use faer::{ColRef, Mat, MatRef};
+use faer::diag::Diag;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::evd::{self, ComputeEigenvectors};
+use faer::{ColRef, Mat, MatRef, Par};
 use multiversion::multiversion;
 use serde::{Deserialize, Serialize};
 
@@ -165,15 +168,9 @@ fn simulate(
             st.left_range |= left[lane];
             st.overflowed |= overflowed[lane];
         }
-        if let Some((tu, ty)) = traj.as_mut() {
+        if let Some(traj) = traj.as_mut() {
             for k in 0..len[0] {
-                let uy = hist.step(t_ini + k);
-                for r in 0..m {
-                    tu[(chunk_start + k, r)] = uy[r][0];
-                }
-                for r in 0..p {
-                    ty[(chunk_start + k, r)] = uy[m + r][0];
-                }
+                record_step(traj, chunk_start + k, hist.step(t_ini + k), 0);
             }
         }
         if settle && chunk_start + chunk < steps {
@@ -206,15 +203,10 @@ fn simulate(
                         !record,
                     );
                     st.settled = true;
-                    if let Some((tu, ty)) = traj.as_mut() {
+                    if let Some(traj) = traj.as_mut() {
                         for k in from..st.done {
-                            let uy = hist.step(last - back_in_period(k - from, period));
-                            for r in 0..m {
-                                tu[(k, r)] = uy[r][lane];
-                            }
-                            for r in 0..p {
-                                ty[(k, r)] = uy[m + r][lane];
-                            }
+                            let back = back_in_period(k - from, period);
+                            record_step(traj, k, hist.step(last - back), lane);
                         }
                     }
                 }
@@ -256,6 +248,17 @@ fn simulate(
         })
         .collect();
     (loops, traj)
+}
+
+/// Writes lane `lane` of a step's [u; y] (`uy`, m + p entries) as step `k` of the recording.
+fn record_step((tu, ty): &mut InputsOutputs, k: usize, uy: &[Lane], lane: usize) {
+    let m = tu.ncols();
+    for r in 0..m {
+        tu[(k, r)] = uy[r][lane];
+    }
+    for r in 0..ty.ncols() {
+        ty[(k, r)] = uy[m + r][lane];
+    }
 }
 
 /// Inputs and outputs of the steps of a chunk, after the T_ini steps before it.
@@ -456,12 +459,12 @@ fn finish_periodic(
         .collect();
     let mut acc: Vec<f64> = sums.acc.iter().map(|c| c[lane]).collect();
     let mut disc: Vec<f64> = sums.disc.iter().map(|c| c[lane]).collect();
-    let mut back = back_in_period(0, period);
-    let mut result = (todo.end, false);
+    let (from, mut result) = (todo.start, (todo.end, false));
     for k in todo {
         if sums_frozen(&acc, &disc, &largest, &terms.discount) {
             break;
         }
+        let back = back_in_period(k - from, period);
         let s = &costs[back * n..(back + 1) * n];
         for i in 0..n {
             acc[i] += 0.5 * disc[i] * s[i];
@@ -471,7 +474,6 @@ fn finish_periodic(
             result = (k + 1, true);
             break;
         }
-        back = if back == 0 { period - 1 } else { back - 1 };
     }
     for i in 0..n {
         (sums.acc[i][lane], sums.disc[i][lane]) = (acc[i], disc[i]);
@@ -641,10 +643,40 @@ fn simulate_chunk(map: &StepLanes, hist: &mut History, chunk: usize, len: &mut [
     }
 }
 
-/// ρ(Uᵀ (F + E K) U): the closed loop restricted to B_{T_ini}, which it leaves invariant.
+/// ρ(Uᵀ (F + E K) U): the closed loop restricted to B_{T_ini}, which it leaves invariant;
+/// NaN where the eigenvalues fail. faer's real EVD runs on one thread here, not on faer's
+/// global parallelism as `Mat::eigenvalues` would: the matrix is at most d_0 × d_0, and the
+/// horizons already run side by side on the workers (the same algorithm, the same bits).
 fn spectral_radius(w: &WindowDynamics, k: MatRef<'_, f64>) -> f64 {
     let a_cl = &w.f + &w.e * k;
-    crate::small::spectral_radius(w.basis.transpose() * (&a_cl * &w.basis))
+    let restricted = w.basis.transpose() * (&a_cl * &w.basis);
+    let n = restricted.nrows();
+    if n == 0 {
+        return 0.0;
+    }
+    let (mut re, mut im) = (Diag::<f64>::zeros(n), Diag::<f64>::zeros(n));
+    let no = ComputeEigenvectors::No;
+    let mut mem = MemBuffer::new(evd::evd_scratch::<f64>(
+        n,
+        no,
+        no,
+        Par::Seq,
+        Default::default(),
+    ));
+    let (stack, params) = (MemStack::new(&mut mem), Default::default());
+    match evd::evd_real(
+        restricted.as_ref(),
+        re.as_mut(),
+        im.as_mut(),
+        None,
+        None,
+        Par::Seq,
+        stack,
+        params,
+    ) {
+        Ok(()) => (0..n).map(|j| re[j].hypot(im[j])).fold(0.0, f64::max),
+        Err(_) => f64::NAN,
+    }
 }
 
 #[cfg(test)]

@@ -22,7 +22,6 @@ mod closed_loop;
 mod error;
 mod gains;
 mod play;
-mod small;
 mod sweep;
 mod window;
 mod window_recursion;

@@ -3,13 +3,13 @@
 use ddgame_backward::SolverSettings;
 use ddgame_game::{mat_to_rows, Costs, Rows};
 use ddgame_hankel::Predictors;
-use faer::{ColRef, Mat};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::{ColRef, Mat, MatRef, Par};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::closed_loop::{closed_loops, LANES};
 use crate::gains::{backward_gains, window_gains, FirstStageGains};
-use crate::small::largest_singular_value;
 use crate::window::WindowDynamics;
 use crate::HorizonError;
 
@@ -206,6 +206,18 @@ fn change(g: &FirstStageGains, costs: Costs<'_>, offsets: &[usize], idx: usize) 
         .players
         .iter()
         .enumerate()
-        .map(|(i, pl)| largest_singular_value(diff.get(offsets[i]..offsets[i] + pl.inputs, ..)))
+        .map(|(i, pl)| spectral_norm(diff.get(offsets[i]..offsets[i] + pl.inputs, ..)))
         .fold(0.0, f64::max)
+}
+
+/// ‖a‖₂ through the pinv crate's singular values on one thread (`a` is m_i × d_0, and the
+/// horizons already run side by side on the workers); NaN where they fail.
+fn spectral_norm(a: MatRef<'_, f64>) -> f64 {
+    let (rows, cols) = a.shape();
+    let mut s = vec![0.0; rows.min(cols)];
+    let mut mem = MemBuffer::new(ddgame_pinv::singular_values_scratch(rows, cols, Par::Seq));
+    match ddgame_pinv::singular_values_into(a, &mut s, Par::Seq, MemStack::new(&mut mem)) {
+        Ok(()) => s.first().copied().unwrap_or(f64::NAN),
+        Err(_) => f64::NAN,
+    }
 }
