@@ -327,3 +327,51 @@ fn predictor_rank_count_on_exact_rich_data() {
         ddgame_hankel::predictors_for_horizon(&data, t_ini, 1, &RankOptions::default()).is_ok()
     );
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// Noisy data (outputs of a random system plus uniform noise of 1e-3) fit no order-n system:
+    /// H_L has full rank min(c, (m + p)L), which the predictors count, also when Y_f's part
+    /// outside M_{T_max}'s rows is left unfactored (c > T_ini(m + p) + T_max·m); G_t still
+    /// equals Y_ft M_t^† by a fresh SVD per stage, to C·(m + p)L·ε·κ with κ = σ_1/σ_min of the
+    /// M_t (all of full rank here).
+    #[test]
+    fn noisy_data_have_full_rank_and_the_same_predictors(
+        n in 1usize..=4,
+        m in 1usize..=2,
+        p in 1usize..=3,
+        t_ini in 1usize..=3,
+        t_max in 1usize..=12,
+        spare in 0usize..=40,
+        seed in any::<u64>(),
+    ) {
+        let mut g = rng(seed);
+        let sys = random_system(&mut g, n, m, p, 0.9);
+        let depth = t_ini + t_max;
+        let (n_m, n_rows) = (t_ini * (m + p) + t_max * m, (m + p) * depth);
+        let mut data = simulate_data(&sys, &mut g, seed, &[n_m + spare + depth - 1], 1.0);
+        // Not from `g`: the inputs of `simulate_data` are drawn from the stream seeded by
+        // `seed` too, and noise that repeats the inputs would lie in their span.
+        let noise = random_mat(&mut rng(!seed), data[0].y.nrows(), p, 1e-3);
+        data[0].y += noise;
+        let pred = Predictors::new(&data, t_ini, t_max, &RankOptions::default())
+            .map_err(|e| TestCaseError::fail(format!("predictors: {e}")))?;
+        let c = n_m + spare;
+        prop_assert_eq!(pred.info().rank, c.min(n_rows), "{:#?}", pred.info());
+
+        let xt = hankel_transposed(&data, depth, RowLayout::PastFuture { t_ini });
+        let mut kappa = 1.0f64;
+        for t in 1..=t_max {
+            let s = singular_values(xt.get(.., ..t_ini * (m + p) + t * m));
+            kappa = kappa.max(s[0] / s[s.len() - 1]);
+        }
+        let tol = C * n_rows as f64 * EPS * kappa;
+        let reference = Predictors::per_stage_svd(&data, t_ini, t_max, Tolerance::Default)
+            .map_err(|e| TestCaseError::fail(format!("per-stage SVD: {e}")))?;
+        for (t, g_svd) in reference.iter().enumerate() {
+            let diff = (pred.g(t + 1) - g_svd).norm_l2();
+            prop_assert!(diff <= tol * g_svd.norm_l2(), "t = {}: ‖ΔG‖ = {diff:.3e}, ‖G‖ = {:.3e}, κ = {kappa:.2e}", t + 1, g_svd.norm_l2());
+        }
+    }
+}
