@@ -57,19 +57,62 @@ impl Case {
 
 /// κ = σ_1/σ_r of H_L and of every M_t (rows col(U_p, Y_p, (U_f)_{1:t})), r their true ranks.
 fn data_condition(data: &[Trajectory], sys: &System, t_ini: usize, t_max: usize) -> f64 {
-    let (n, m, p) = (sys.n(), sys.m(), sys.p());
+    let (n, m) = (sys.n(), sys.m());
     let depth = t_ini + t_max;
     let xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
-    let kappa_of = |a: MatRef<'_, f64>, r: usize| {
-        let s = singular_values(a);
-        s[0] / s[r - 1]
-    };
-    let mut kappa = kappa_of(xt.as_ref(), m * depth + n);
-    for t in 1..=t_max {
-        let cols = t_ini * (m + p) + t * m;
-        kappa = kappa.max(kappa_of(xt.get(.., ..cols), t_ini * m + n + t * m));
+    let s = singular_values(xt.as_ref());
+    let whole = s[0] / s[m * depth + n - 1];
+    whole.max(stage_condition(
+        xt.as_ref(),
+        t_ini,
+        (m, sys.p()),
+        t_max,
+        t_ini * m + n,
+    ))
+}
+
+/// The largest κ = σ_1/σ_r over M_t, t = 1..`t_max`, read off the data matrix `xt` (as
+/// [`hankel_transposed`] lays it out), with r = `past_rank` + t·m.
+fn stage_condition(
+    xt: MatRef<'_, f64>,
+    t_ini: usize,
+    (m, p): (usize, usize),
+    t_max: usize,
+    past_rank: usize,
+) -> f64 {
+    (1..=t_max)
+        .map(|t| {
+            let s = singular_values(xt.get(.., ..t_ini * (m + p) + t * m));
+            s[0] / s[past_rank + t * m - 1]
+        })
+        .fold(1.0, f64::max)
+}
+
+/// G_t of `pred` against a fresh SVD pseudo-inverse of M_t per t, to `tol` relative
+/// (`kappa` only for the message).
+fn equals_per_stage_svd(
+    data: &[Trajectory],
+    pred: &Predictors,
+    t_ini: usize,
+    t_max: usize,
+    tol: f64,
+    kappa: f64,
+) -> Result<(), TestCaseError> {
+    let reference = Predictors::per_stage_svd(data, t_ini, t_max, Tolerance::Default)
+        .map_err(|e| TestCaseError::fail(format!("per-stage SVD: {e}")))?;
+    prop_assert_eq!(reference.len(), t_max);
+    for (t, g_svd) in reference.iter().enumerate() {
+        let g = pred.g(t + 1);
+        prop_assert_eq!(g.shape(), g_svd.shape());
+        let diff = (g - g_svd).norm_l2();
+        prop_assert!(
+            diff <= tol * g_svd.norm_l2().max(f64::MIN_POSITIVE),
+            "t = {}: ‖ΔG‖ = {diff:.3e}, ‖G‖ = {:.3e}, κ = {kappa:.2e}",
+            t + 1,
+            g_svd.norm_l2()
+        );
     }
-    kappa
+    Ok(())
 }
 
 /// Builds a case: n 1–6, m 1–3, p 1–4, 1–3 trajectories of random lengths, T_max 1–20,
@@ -220,16 +263,7 @@ proptest! {
         (n, m, p, s, t_max, extra, spare, seed, radius) in case_strategy()
     ) {
         let case = make_case(n, m, p, s, t_max, extra, spare, seed, radius)?;
-        let tol = case.tol();
-        let reference = Predictors::per_stage_svd(&case.data, case.t_ini, t_max, Tolerance::Default)
-            .map_err(|e| TestCaseError::fail(format!("per-stage SVD: {e}")))?;
-        prop_assert_eq!(reference.len(), t_max);
-        for (t, g_svd) in reference.iter().enumerate() {
-            let g = case.pred.g(t + 1);
-            prop_assert_eq!(g.shape(), g_svd.shape());
-            let diff = (g - g_svd).norm_l2();
-            prop_assert!(diff <= tol * g_svd.norm_l2().max(f64::MIN_POSITIVE), "t = {}: ‖ΔG‖ = {diff:.3e}, ‖G‖ = {:.3e}, κ = {:.2e}", t + 1, g_svd.norm_l2(), case.kappa);
-        }
+        equals_per_stage_svd(&case.data, &case.pred, case.t_ini, t_max, case.tol(), case.kappa)?;
     }
 
     /// check_initial: ~0 on consistent windows, the exact distance for a window with one
@@ -332,10 +366,9 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
 
     /// Noisy data (outputs of a random system plus uniform noise of 1e-3) fit no order-n system:
-    /// H_L has full rank min(c, (m + p)L), which the predictors count, also when Y_f's part
-    /// outside M_{T_max}'s rows is left unfactored (c > T_ini(m + p) + T_max·m); G_t still
-    /// equals Y_ft M_t^† by a fresh SVD per stage, to C·(m + p)L·ε·κ with κ = σ_1/σ_min of the
-    /// M_t (all of full rank here).
+    /// H_L has full rank min(c, (m + p)L), which the predictors count, with fewer columns than
+    /// rows and with more; G_t still equals Y_ft M_t^† by a fresh SVD per stage, to
+    /// C·(m + p)L·ε·κ with κ = σ_1/σ_min of the M_t (all of full rank here).
     #[test]
     fn noisy_data_have_full_rank_and_the_same_predictors(
         n in 1usize..=4,
@@ -361,17 +394,8 @@ proptest! {
         prop_assert_eq!(pred.info().rank, c.min(n_rows), "{:#?}", pred.info());
 
         let xt = hankel_transposed(&data, depth, RowLayout::PastFuture { t_ini });
-        let mut kappa = 1.0f64;
-        for t in 1..=t_max {
-            let s = singular_values(xt.get(.., ..t_ini * (m + p) + t * m));
-            kappa = kappa.max(s[0] / s[s.len() - 1]);
-        }
+        let kappa = stage_condition(xt.as_ref(), t_ini, (m, p), t_max, t_ini * (m + p));
         let tol = C * n_rows as f64 * EPS * kappa;
-        let reference = Predictors::per_stage_svd(&data, t_ini, t_max, Tolerance::Default)
-            .map_err(|e| TestCaseError::fail(format!("per-stage SVD: {e}")))?;
-        for (t, g_svd) in reference.iter().enumerate() {
-            let diff = (pred.g(t + 1) - g_svd).norm_l2();
-            prop_assert!(diff <= tol * g_svd.norm_l2(), "t = {}: ‖ΔG‖ = {diff:.3e}, ‖G‖ = {:.3e}, κ = {kappa:.2e}", t + 1, g_svd.norm_l2());
-        }
+        equals_per_stage_svd(&data, &pred, t_ini, t_max, tol, kappa)?;
     }
 }
