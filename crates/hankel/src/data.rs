@@ -1,7 +1,8 @@
 //! Block Hankel matrices of one or many trajectories (eq. 2.3), built transposed.
 
 use ddgame_game::Trajectory;
-use faer::Mat;
+use faer::reborrow::*;
+use faer::{Mat, MatMut, MatRef};
 
 /// Number of columns of the mosaic H_L(w^1, …, w^S): Σ_s max(0, len_s − L + 1).
 pub fn columns(data: &[Trajectory], depth: usize) -> usize {
@@ -26,11 +27,40 @@ pub enum RowLayout {
 /// signal: one copy of the data, which the QR that follows overwrites in place.
 /// Cost: columns × (m + p)L copies; allocates that one matrix.
 pub fn hankel_transposed(data: &[Trajectory], depth: usize, layout: RowLayout) -> Mat<f64> {
+    let (c, n) = hankel_shape(data, depth);
+    let mut xt = Mat::<f64>::zeros(c, n);
+    fill_hankel_transposed(data, depth, layout, xt.as_mut());
+    xt
+}
+
+/// [`hankel_transposed`] in a [`DataMatrix`], for the factorizations that work in place.
+pub(crate) fn hankel_transposed_in_place(
+    data: &[Trajectory],
+    depth: usize,
+    layout: RowLayout,
+) -> DataMatrix {
+    let (c, n) = hankel_shape(data, depth);
+    let mut xt = DataMatrix::zeros(c, n);
+    fill_hankel_transposed(data, depth, layout, xt.as_mut());
+    xt
+}
+
+/// Rows and columns of H_Lᵀ: (columns of H_L, (m + p)L).
+fn hankel_shape(data: &[Trajectory], depth: usize) -> (usize, usize) {
+    let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
+    (columns(data, depth), (m + p) * depth)
+}
+
+/// Writes H_Lᵀ into `xt` (shaped by [`hankel_shape`]).
+fn fill_hankel_transposed(
+    data: &[Trajectory],
+    depth: usize,
+    layout: RowLayout,
+    mut xt: MatMut<'_, f64>,
+) {
     let RowLayout::PastFuture { t_ini } = layout;
     let m = data[0].u.ncols();
     let p = data[0].y.ncols();
-    let c = columns(data, depth);
-    let mut xt = Mat::<f64>::zeros(c, (m + p) * depth);
     // (signal is an input?, component, time offset k within the window) for each column.
     let t_f = depth.saturating_sub(t_ini);
     let mut order = Vec::with_capacity((m + p) * depth);
@@ -47,7 +77,12 @@ pub fn hankel_transposed(data: &[Trajectory], depth: usize, layout: RowLayout) -
         order.extend((0..p).map(|j| (false, j, t_ini + k)));
     }
     for (col, &(is_u, comp, k)) in order.iter().enumerate() {
-        let dst = xt.col_as_slice_mut(col);
+        let dst = xt
+            .rb_mut()
+            .col_mut(col)
+            .try_as_col_major_mut()
+            .expect("contiguous column")
+            .as_slice_mut();
         let mut at = 0;
         for w in data {
             let len = (w.len() + 1).saturating_sub(depth);
@@ -63,7 +98,101 @@ pub fn hankel_transposed(data: &[Trajectory], depth: usize, layout: RowLayout) -
             at += len;
         }
     }
-    xt
+}
+
+/// A zeroed column-major matrix for the data layer's largest, short-lived matrix, mapped on its
+/// own with transparent huge pages asked for (Linux) once it spans [`HUGE_FROM`] bytes or
+/// more, and an ordinary [`Mat`] otherwise or wherever the mapping is refused.
+///
+/// Why: a fresh 4 KiB page costs a page fault at its first touch and its release at exit, about
+/// 3 µs in all on the machine of docs/benchmarks.md, and the depth-L data matrix is the largest
+/// block of fresh memory of a command (182 pages at T_max = 50, 318 at T_max = 100). One 2 MiB
+/// page is one fault and one zeroing (measured there in C: 182 pages touched in 600 µs with
+/// 4 KiB pages, 145 µs with a huge page). Where no huge page is free, the kernel falls back to
+/// 4 KiB pages; nothing else changes.
+pub(crate) struct DataMatrix {
+    nrows: usize,
+    ncols: usize,
+    memory: Memory,
+}
+
+enum Memory {
+    Heap(Mat<f64>),
+    /// The mapping and the offset of the first entry (the first 2 MiB boundary in it).
+    Mapped(memmap2::MmapMut, usize),
+}
+
+/// Size of a transparent huge page on x86-64 and aarch64 with 4 KiB base pages.
+const HUGE_PAGE: usize = 2 << 20;
+
+/// Smallest matrix, in bytes, mapped on its own (64 pages: beyond about 40 the huge page was
+/// the faster in the measurement above).
+const HUGE_FROM: usize = 256 << 10;
+
+impl DataMatrix {
+    /// A nrows × ncols matrix of zeros.
+    pub(crate) fn zeros(nrows: usize, ncols: usize) -> DataMatrix {
+        let memory = nrows
+            .checked_mul(ncols)
+            .and_then(|n| n.checked_mul(size_of::<f64>()))
+            .filter(|&bytes| bytes >= HUGE_FROM)
+            .and_then(map_huge)
+            .unwrap_or_else(|| Memory::Heap(Mat::zeros(nrows, ncols)));
+        DataMatrix {
+            nrows,
+            ncols,
+            memory,
+        }
+    }
+
+    pub(crate) fn as_ref(&self) -> MatRef<'_, f64> {
+        match &self.memory {
+            Memory::Heap(m) => m.as_ref(),
+            Memory::Mapped(map, offset) => {
+                let entries = bytemuck::cast_slice(&map[*offset..*offset + self.bytes()]);
+                MatRef::from_column_major_slice(entries, self.nrows, self.ncols)
+            }
+        }
+    }
+
+    pub(crate) fn as_mut(&mut self) -> MatMut<'_, f64> {
+        let bytes = self.bytes();
+        match &mut self.memory {
+            Memory::Heap(m) => m.as_mut(),
+            Memory::Mapped(map, offset) => {
+                let entries = bytemuck::cast_slice_mut(&mut map[*offset..*offset + bytes]);
+                MatMut::from_column_major_slice_mut(entries, self.nrows, self.ncols)
+            }
+        }
+    }
+
+    fn bytes(&self) -> usize {
+        self.nrows * self.ncols * size_of::<f64>()
+    }
+}
+
+/// An anonymous mapping of `bytes` from a 2 MiB boundary, with huge pages asked for; `None`
+/// where that is not available (then the caller uses the heap).
+#[cfg(target_os = "linux")]
+fn map_huge(bytes: usize) -> Option<Memory> {
+    // Whole huge pages from a 2 MiB boundary, and room to reach that boundary: pages of the
+    // mapping never touched cost nothing.
+    let map = memmap2::MmapOptions::new()
+        .len(
+            bytes
+                .checked_next_multiple_of(HUGE_PAGE)?
+                .checked_add(HUGE_PAGE)?,
+        )
+        .map_anon()
+        .ok()?;
+    map.advise(memmap2::Advice::HugePage).ok()?;
+    let offset = (map.as_ptr() as usize).next_multiple_of(HUGE_PAGE) - map.as_ptr() as usize;
+    Some(Memory::Mapped(map, offset))
+}
+
+#[cfg(not(target_os = "linux"))]
+fn map_huge(_bytes: usize) -> Option<Memory> {
+    None
 }
 
 #[cfg(test)]
@@ -98,5 +227,30 @@ mod tests {
         }
         assert_eq!(xt[(3, 0)], 1000.0);
         assert_eq!(xt[(4, 3)], 1030.0);
+    }
+
+    #[test]
+    fn data_matrix_is_zeroed_and_holds_the_hankel_matrix_on_either_memory() {
+        // 300 windows of depth 40 with m = p = 1: 300 × 80 f64 = 187.5 KiB, below HUGE_FROM;
+        // 1000 windows: 625 KiB, above it.
+        for len in [339, 1039] {
+            let data = vec![traj(len, 1, 1, 0.5)];
+            let layout = RowLayout::PastFuture { t_ini: 3 };
+            let (c, n) = hankel_shape(&data, 40);
+            let zeros = DataMatrix::zeros(c, n);
+            assert!(zeros.as_ref().norm_max() == 0.0);
+            let mapped = c * n * size_of::<f64>() >= HUGE_FROM;
+            assert_eq!(
+                matches!(zeros.memory, Memory::Mapped(..)),
+                mapped && cfg!(target_os = "linux"),
+                "{len} samples"
+            );
+            let xt = hankel_transposed_in_place(&data, 40, layout);
+            assert_eq!(xt.as_ref(), hankel_transposed(&data, 40, layout).as_ref());
+            if let Memory::Mapped(map, offset) = &xt.memory {
+                assert_eq!((map.as_ptr() as usize + offset) % HUGE_PAGE, 0);
+                assert!(offset + c * n * size_of::<f64>() <= map.len());
+            }
+        }
     }
 }

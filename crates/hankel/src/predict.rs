@@ -25,7 +25,7 @@ use faer::reborrow::*;
 use faer::{Col, ColRef, Mat, MatRef, Par};
 use serde::{Deserialize, Serialize};
 
-use crate::data::{columns, hankel_transposed, RowLayout};
+use crate::data::{columns, hankel_transposed, hankel_transposed_in_place, RowLayout};
 use crate::rank::RankOptions;
 use crate::HankelError;
 
@@ -81,8 +81,9 @@ impl Predictors {
     /// Cost: one thin QR of the columns × (m+p)L matrix Xᵀ (2·columns·((m+p)L)² flops) and
     /// an SVD of its past block (columns × T_ini(m+p)), then O(q((m+p)L)²) on the triangle
     /// (q = T_ini(m+p) − rank of the past block) and O(p m² T_max³) for the triangular
-    /// solves. Allocates Xᵀ (refused beyond `opts.max_elements`; the QR works in it, and the
-    /// triangle is read in place), the re-triangularized future rows (zeroed on another rayon
+    /// solves. Allocates Xᵀ (refused beyond `opts.max_elements`; mapped on huge pages where the
+    /// system offers them, as it is the largest block of fresh memory; the QR works in it, and
+    /// the triangle is read in place), the re-triangularized future rows (zeroed on another rayon
     /// worker while the QR runs), and the G_t themselves.
     pub fn new(
         data: &[Trajectory],
@@ -118,12 +119,12 @@ impl Predictors {
         }
         opts.admit(&format!("data matrix at L = {depth}"), n_rows, c)?;
 
-        let mut xt = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
+        let mut xt = hankel_transposed_in_place(data, depth, RowLayout::PastFuture { t_ini });
         // The past block's rank is decided on its own singular values, as
         // [`crate::RankReport`] decides it, not on the triangle's: where that block is rank
         // deficient, the unpivoted QR leaves its rounding in the dropped part (seen: 37ε·σ_1 in
         // a 15 × 20 case whose own SVD shows 0.07ε·σ_1), above the default threshold.
-        let past_sv = ddgame_pinv::singular_values(xt.get(.., ..r0_rows))?;
+        let past_sv = ddgame_pinv::singular_values(xt.as_ref().get(.., ..r0_rows))?;
         let past_rank = rank_of_singular_values(&past_sv, r0_rows, c, opts.tol);
         let r0 = past_rank.rank;
         let k = c.min(n_rows);
