@@ -152,7 +152,7 @@ def wall(cmd, env=None, timeout=None):
 def whole_process(quick):
     """numpy (1 BLAS thread, and the default threads) against `ddgame sweep --method backward`.
 
-    Rounds alternate: numpy once, then each ddgame binary five times, interleaved. The ratio uses
+    Rounds alternate: numpy once, then each ddgame binary ten times, interleaved. The ratio uses
     the faster numpy configuration. The default-threads run is cut off at 5× the single-thread
     time."""
     # Both binaries: the release binary (`just build`, linked statically) is what the ratio uses,
@@ -176,7 +176,9 @@ def whole_process(quick):
         pairs = [(exe, td), (dynamic, tdyn)]
 
         def ddgame_runs():
-            for _ in range(5):
+            # Ten: a process of milliseconds is moved by any other work on the shared machine, so its
+            # fastest run takes more samples to find than numpy's run of seconds.
+            for _ in range(10):
                 pairs.reverse()  # each binary runs first as often as the other
                 for binary, times in pairs:
                     times.append(wall([binary] + args)[0])
@@ -479,8 +481,9 @@ def write(doc_path, mach, crit, suite_seconds, targets, kernel, proc, mem):
     w("known game and prints the JSON).")
     w("That is the release binary of `just build`, linked statically; beside it runs `target/release/ddgame`, the")
     w("same code as `cargo build --release` links it (dynamically: the loader, glibc and libgcc_s at every start).")
-    w("Wall time of the whole process, alternating: each round runs numpy once and each ddgame binary five times,")
-    w("each first as often as the other; the fastest of each counts. numpy runs with `OPENBLAS_CORETYPE` and")
+    w("Wall time of the whole process, alternating: each round runs numpy once and each ddgame binary ten times,")
+    w("each first as often as the other; the fastest of each counts (a run of milliseconds is moved by any other")
+    w("work on the shared machine, so its fastest takes more samples than numpy's run of seconds). numpy runs with `OPENBLAS_CORETYPE` and")
     w("`OPENBLAS_L2_SIZE`")
     w("unset in its command only, once with `OPENBLAS_NUM_THREADS=1` (the rounds) and once with OpenBLAS's default")
     w("threads (one run, stopped at 5× the single-thread time): on a busy 2-core machine OpenBLAS's threads spin")
