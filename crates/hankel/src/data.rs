@@ -33,18 +33,6 @@ pub fn hankel_transposed(data: &[Trajectory], depth: usize, layout: RowLayout) -
     xt
 }
 
-/// [`hankel_transposed`] in a [`DataMatrix`], for the factorizations that work in place.
-pub(crate) fn hankel_transposed_in_place(
-    data: &[Trajectory],
-    depth: usize,
-    layout: RowLayout,
-) -> DataMatrix {
-    let (c, n) = hankel_shape(data, depth);
-    let mut xt = DataMatrix::zeros(c, n);
-    fill_hankel_transposed(data, depth, layout, xt.as_mut());
-    xt
-}
-
 /// Rows and columns of H_Lᵀ: (columns of H_L, (m + p)L).
 fn hankel_shape(data: &[Trajectory], depth: usize) -> (usize, usize) {
     let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
@@ -77,12 +65,7 @@ fn fill_hankel_transposed(
         order.extend((0..p).map(|j| (false, j, t_ini + k)));
     }
     for (col, &(is_u, comp, k)) in order.iter().enumerate() {
-        let dst = xt
-            .rb_mut()
-            .col_mut(col)
-            .try_as_col_major_mut()
-            .expect("contiguous column")
-            .as_slice_mut();
+        let dst = column_mut(xt.rb_mut(), col);
         let mut at = 0;
         for w in data {
             let len = (w.len() + 1).saturating_sub(depth);
@@ -110,16 +93,16 @@ fn fill_hankel_transposed(
 /// page is one fault and one zeroing (measured there in C: 182 pages touched in 600 µs with
 /// 4 KiB pages, 145 µs with a huge page). Where no huge page is free, the kernel falls back to
 /// 4 KiB pages; nothing else changes.
-pub(crate) struct DataMatrix {
-    nrows: usize,
-    ncols: usize,
-    memory: Memory,
-}
-
-enum Memory {
+pub(crate) enum DataMatrix {
     Heap(Mat<f64>),
-    /// The mapping and the offset of the first entry (the first 2 MiB boundary in it).
-    Mapped(memmap2::MmapMut, usize),
+    /// The mapping, the offset of the first entry in it (its first 2 MiB boundary), and the
+    /// shape.
+    Mapped {
+        map: memmap2::MmapMut,
+        offset: usize,
+        nrows: usize,
+        ncols: usize,
+    },
 }
 
 /// Size of a transparent huge page on x86-64 and aarch64 with 4 KiB base pages.
@@ -132,49 +115,83 @@ const HUGE_FROM: usize = 256 << 10;
 impl DataMatrix {
     /// A nrows × ncols matrix of zeros.
     pub(crate) fn zeros(nrows: usize, ncols: usize) -> DataMatrix {
-        let memory = nrows
+        nrows
             .checked_mul(ncols)
             .and_then(|n| n.checked_mul(size_of::<f64>()))
             .filter(|&bytes| bytes >= HUGE_FROM)
             .and_then(map_huge)
-            .unwrap_or_else(|| Memory::Heap(Mat::zeros(nrows, ncols)));
-        DataMatrix {
-            nrows,
-            ncols,
-            memory,
-        }
+            .map(|(map, offset)| DataMatrix::Mapped {
+                map,
+                offset,
+                nrows,
+                ncols,
+            })
+            .unwrap_or_else(|| DataMatrix::Heap(Mat::zeros(nrows, ncols)))
+    }
+
+    /// [`hankel_transposed`] in a [`DataMatrix`], for the factorizations that work in place.
+    pub(crate) fn hankel_transposed(
+        data: &[Trajectory],
+        depth: usize,
+        layout: RowLayout,
+    ) -> DataMatrix {
+        let (c, n) = hankel_shape(data, depth);
+        let mut xt = DataMatrix::zeros(c, n);
+        fill_hankel_transposed(data, depth, layout, xt.as_mut());
+        xt
     }
 
     pub(crate) fn as_ref(&self) -> MatRef<'_, f64> {
-        match &self.memory {
-            Memory::Heap(m) => m.as_ref(),
-            Memory::Mapped(map, offset) => {
-                let entries = bytemuck::cast_slice(&map[*offset..*offset + self.bytes()]);
-                MatRef::from_column_major_slice(entries, self.nrows, self.ncols)
+        match self {
+            DataMatrix::Heap(m) => m.as_ref(),
+            &DataMatrix::Mapped {
+                ref map,
+                offset,
+                nrows,
+                ncols,
+            } => {
+                let bytes = &map[offset..offset + nrows * ncols * size_of::<f64>()];
+                MatRef::from_column_major_slice(bytemuck::cast_slice(bytes), nrows, ncols)
             }
         }
     }
 
     pub(crate) fn as_mut(&mut self) -> MatMut<'_, f64> {
-        let bytes = self.bytes();
-        match &mut self.memory {
-            Memory::Heap(m) => m.as_mut(),
-            Memory::Mapped(map, offset) => {
-                let entries = bytemuck::cast_slice_mut(&mut map[*offset..*offset + bytes]);
-                MatMut::from_column_major_slice_mut(entries, self.nrows, self.ncols)
+        match self {
+            DataMatrix::Heap(m) => m.as_mut(),
+            &mut DataMatrix::Mapped {
+                ref mut map,
+                offset,
+                nrows,
+                ncols,
+            } => {
+                let bytes = &mut map[offset..offset + nrows * ncols * size_of::<f64>()];
+                MatMut::from_column_major_slice_mut(bytemuck::cast_slice_mut(bytes), nrows, ncols)
             }
         }
     }
-
-    fn bytes(&self) -> usize {
-        self.nrows * self.ncols * size_of::<f64>()
-    }
 }
 
-/// An anonymous mapping of `bytes` from a 2 MiB boundary, with huge pages asked for; `None`
-/// where that is not available (then the caller uses the heap).
+/// Column `c` of a matrix whose columns are contiguous (every column of a `Mat`).
+pub(crate) fn column(a: MatRef<'_, f64>, c: usize) -> &[f64] {
+    a.col(c)
+        .try_as_col_major()
+        .expect("contiguous column")
+        .as_slice()
+}
+
+/// Column `c` of a matrix whose columns are contiguous, mutable.
+pub(crate) fn column_mut(a: MatMut<'_, f64>, c: usize) -> &mut [f64] {
+    a.col_mut(c)
+        .try_as_col_major_mut()
+        .expect("contiguous column")
+        .as_slice_mut()
+}
+
+/// An anonymous mapping of `bytes` from a 2 MiB boundary (the offset returned), with huge
+/// pages asked for; `None` where that is not available (then the caller uses the heap).
 #[cfg(target_os = "linux")]
-fn map_huge(bytes: usize) -> Option<Memory> {
+fn map_huge(bytes: usize) -> Option<(memmap2::MmapMut, usize)> {
     // Whole huge pages from a 2 MiB boundary, and room to reach that boundary: pages of the
     // mapping never touched cost nothing.
     let map = memmap2::MmapOptions::new()
@@ -187,11 +204,11 @@ fn map_huge(bytes: usize) -> Option<Memory> {
         .ok()?;
     map.advise(memmap2::Advice::HugePage).ok()?;
     let offset = (map.as_ptr() as usize).next_multiple_of(HUGE_PAGE) - map.as_ptr() as usize;
-    Some(Memory::Mapped(map, offset))
+    Some((map, offset))
 }
 
 #[cfg(not(target_os = "linux"))]
-fn map_huge(_bytes: usize) -> Option<Memory> {
+fn map_huge(_bytes: usize) -> Option<(memmap2::MmapMut, usize)> {
     None
 }
 
@@ -241,13 +258,13 @@ mod tests {
             assert!(zeros.as_ref().norm_max() == 0.0);
             let mapped = c * n * size_of::<f64>() >= HUGE_FROM;
             assert_eq!(
-                matches!(zeros.memory, Memory::Mapped(..)),
+                matches!(zeros, DataMatrix::Mapped { .. }),
                 mapped && cfg!(target_os = "linux"),
                 "{len} samples"
             );
-            let xt = hankel_transposed_in_place(&data, 40, layout);
+            let xt = DataMatrix::hankel_transposed(&data, 40, layout);
             assert_eq!(xt.as_ref(), hankel_transposed(&data, 40, layout).as_ref());
-            if let Memory::Mapped(map, offset) = &xt.memory {
+            if let DataMatrix::Mapped { map, offset, .. } = &xt {
                 assert_eq!((map.as_ptr() as usize + offset) % HUGE_PAGE, 0);
                 assert!(offset + c * n * size_of::<f64>() <= map.len());
             }

@@ -25,7 +25,7 @@ use faer::reborrow::*;
 use faer::{Col, ColRef, Mat, MatRef, Par};
 use serde::{Deserialize, Serialize};
 
-use crate::data::{columns, hankel_transposed, hankel_transposed_in_place, RowLayout};
+use crate::data::{column, column_mut, columns, hankel_transposed, DataMatrix, RowLayout};
 use crate::rank::RankOptions;
 use crate::HankelError;
 
@@ -119,7 +119,7 @@ impl Predictors {
         }
         opts.admit(&format!("data matrix at L = {depth}"), n_rows, c)?;
 
-        let mut xt = hankel_transposed_in_place(data, depth, RowLayout::PastFuture { t_ini });
+        let mut xt = DataMatrix::hankel_transposed(data, depth, RowLayout::PastFuture { t_ini });
         // The past block's rank is decided on its own singular values, as
         // [`crate::RankReport`] decides it, not on the triangle's: where that block is rank
         // deficient, the unpivoted QR leaves its rounding in the dropped part (seen: 37ε·σ_1 in
@@ -502,20 +502,6 @@ fn retriangularize(t: MatRef<'_, f64>, d: MatRef<'_, f64>, mut lower: Mat<f64>) 
             .copy_from(l_rest.transpose().get(.., ..width - r));
     }
     lower
-}
-
-fn column(a: MatRef<'_, f64>, c: usize) -> &[f64] {
-    a.col(c)
-        .try_as_col_major()
-        .expect("contiguous column")
-        .as_slice()
-}
-
-fn column_mut(a: faer::MatMut<'_, f64>, c: usize) -> &mut [f64] {
-    a.col_mut(c)
-        .try_as_col_major_mut()
-        .expect("contiguous column")
-        .as_slice_mut()
 }
 
 /// Predictors for horizons up to `t_max` after checking Assumption 1 at depth T_ini + t_max:
