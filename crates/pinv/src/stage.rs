@@ -66,8 +66,22 @@ impl StageInverse {
     }
 
     /// H^{-1} into the buffer read by [`StageInverse::inverse`]; returns κ₁(H), +∞ when H is
-    /// singular.
+    /// singular. Up to [`SMALL`] rows by [`invert_small`], beyond by faer's LU.
     pub fn invert(&mut self, h: MatRef<'_, f64>) -> f64 {
+        if h.nrows() <= SMALL {
+            invert_small(h, self.inv.as_mut());
+        } else {
+            self.invert_by_faer(h);
+        }
+        let kappa = norm_1(h) * norm_1(self.inv.as_ref());
+        if kappa.is_nan() {
+            f64::INFINITY
+        } else {
+            kappa
+        }
+    }
+
+    fn invert_by_faer(&mut self, h: MatRef<'_, f64>) {
         self.lu.copy_from(h);
         let stack = MemStack::new(&mut self.mem);
         let (_, perm) = lu::factor::lu_in_place(
@@ -87,17 +101,74 @@ impl StageInverse {
             Par::Seq,
             stack,
         );
-        let kappa = norm_1(h) * norm_1(self.inv.as_ref());
-        if kappa.is_nan() {
-            f64::INFINITY
-        } else {
-            kappa
-        }
     }
 
     /// The inverse computed by the last [`StageInverse::invert`].
     pub fn inverse(&self) -> MatRef<'_, f64> {
         self.inv.as_ref()
+    }
+}
+
+/// Largest m inverted by [`invert_small`]. faer's LU and inverse cost about 3300 instructions
+/// on a 2 × 2 matrix, most of it set-up (callgrind, `kernels backward-20-1t`); every stage of
+/// Algorithm 1 inverts one H̃_t.
+const SMALL: usize = 8;
+
+/// H^{-1} (m ≤ [`SMALL`]) by the LU factorization with partial pivoting that faer computes
+/// (at each step the row of largest magnitude in the pivot column), then the m unit vectors
+/// solved through it: O(m³) flops on the stack, no set-up, no allocation. A zero pivot leaves
+/// infinities or NaN in the inverse, which the caller's κ₁ turns into +∞.
+fn invert_small(h: MatRef<'_, f64>, mut inv: faer::MatMut<'_, f64>) {
+    let m = h.nrows();
+    debug_assert!(m <= SMALL && h.ncols() == m && inv.nrows() == m && inv.ncols() == m);
+    // a[r][c]: L below the diagonal (unit diagonal implied) and U on and above it, of P H.
+    let mut a = [[0.0; SMALL]; SMALL];
+    let mut perm = [0usize; SMALL];
+    for (r, row) in a.iter_mut().enumerate().take(m) {
+        perm[r] = r;
+        for (c, v) in row.iter_mut().enumerate().take(m) {
+            *v = h[(r, c)];
+        }
+    }
+    for k in 0..m {
+        let mut pivot = k;
+        for r in k + 1..m {
+            if a[r][k].abs() > a[pivot][k].abs() {
+                pivot = r;
+            }
+        }
+        a.swap(k, pivot);
+        perm.swap(k, pivot);
+        let (top, rest) = a.split_at_mut(k + 1);
+        let pivot_row = &top[k];
+        for row in rest.iter_mut().take(m - k - 1) {
+            let l = row[k] / pivot_row[k];
+            row[k] = l;
+            for c in k + 1..m {
+                row[c] -= l * pivot_row[c];
+            }
+        }
+    }
+    // Column j of H^{-1} solves L U x = P e_j.
+    for j in 0..m {
+        let mut x = [0.0; SMALL];
+        for r in 0..m {
+            let mut s = if perm[r] == j { 1.0 } else { 0.0 };
+            for c in 0..r {
+                s -= a[r][c] * x[c];
+            }
+            x[r] = s;
+        }
+        for r in (0..m).rev() {
+            let mut s = x[r];
+            for c in r + 1..m {
+                s -= a[r][c] * x[c];
+            }
+            x[r] = s / a[r][r];
+        }
+        for (r, &v) in x.iter().enumerate().take(m) {
+            inv[(r, j)] = v;
+        }
     }
 }
 
@@ -133,6 +204,66 @@ mod tests {
         let indefinite = Mat::from_fn(2, 2, |i, j| [[1.0, 0.0], [0.0, -1.0]][i][j]);
         assert!(s.block_is_positive_definite(indefinite.as_ref(), 0..1));
         assert!(!s.block_is_positive_definite(indefinite.as_ref(), 1..2));
+    }
+
+    /// The small path against faer's LU, on random matrices of every size it takes (and
+    /// graded ones, κ up to about 1e12), and both against the definition: ‖H H^{-1} − I‖_max ≤
+    /// 8·m·ε·κ₁(H), the bound of an LU with partial pivoting (growth is at most 2^{m−1} ≤ 128
+    /// here and far smaller in practice); the two inverses agree to 8·m·ε·κ₁ relative to
+    /// ‖H^{-1}‖_max, and so do their κ₁. A matrix with a zero column, and one with two equal
+    /// rows, are singular for both.
+    #[test]
+    fn small_inverse_agrees_with_faer_lu() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for m in 1..=SMALL {
+            for trial in 0..200 {
+                let grade = if trial % 2 == 0 { 0.0 } else { 12.0 / m as f64 };
+                let h = Mat::from_fn(m, m, |_, j| {
+                    rng.random_range(-1.0..1.0) * 10f64.powf(-grade * j as f64)
+                });
+                let mut small = StageInverse::new(m);
+                let kappa = small.invert(h.as_ref());
+                let mut faer_lu = StageInverse::new(m);
+                faer_lu.invert_by_faer(h.as_ref());
+                let reference = faer_lu.inverse();
+                let kappa_ref = norm_1(h.as_ref()) * norm_1(reference);
+                let tol = 8.0 * m as f64 * f64::EPSILON * kappa_ref;
+                let id = &h * small.inverse();
+                let residual = (&id - Mat::<f64>::identity(m, m)).norm_max();
+                assert!(residual <= tol, "m = {m}: residual {residual:e} > {tol:e}");
+                let gap = (small.inverse() - reference).norm_max() / reference.norm_max();
+                assert!(gap <= tol, "m = {m}: gap {gap:e} > {tol:e}");
+                assert!((kappa - kappa_ref).abs() <= tol * kappa_ref, "m = {m}");
+            }
+            if m > 1 {
+                let mut s = StageInverse::new(m);
+                let zero_column = Mat::from_fn(m, m, |i, j| {
+                    if j == 1 {
+                        0.0
+                    } else {
+                        (i + 2 * j) as f64 + 1.0
+                    }
+                });
+                assert_eq!(s.invert(zero_column.as_ref()), f64::INFINITY, "m = {m}");
+                let equal_rows =
+                    Mat::from_fn(m, m, |i, j| (i.max(1) * (j + 1)) as f64 + (j * j) as f64);
+                assert_eq!(s.invert(equal_rows.as_ref()), f64::INFINITY, "m = {m}");
+            }
+        }
+        // Above SMALL faer's LU still runs.
+        let m = SMALL + 1;
+        let h = Mat::from_fn(m, m, |i, j| {
+            if i == j {
+                2.0
+            } else {
+                1.0 / (1 + i + j) as f64
+            }
+        });
+        let mut s = StageInverse::new(m);
+        assert!(s.invert(h.as_ref()).is_finite());
+        let id = &h * s.inverse();
+        assert!((&id - Mat::<f64>::identity(m, m)).norm_max() < 1e-14);
     }
 
     #[test]
