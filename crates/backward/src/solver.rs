@@ -3,7 +3,6 @@
 use ddgame_game::{input_offsets, mat_to_rows, Costs};
 use ddgame_hankel::Predictors;
 use ddgame_pinv::StageInverse;
-use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::reborrow::*;
 use faer::{Accum, Col, ColRef, Mat, MatMut, MatRef, Par};
@@ -559,11 +558,11 @@ fn run_stage(
     for r in 0..m {
         solver.l[(r, t - 1)] = (0..m).map(|c| inv[(r, c)] * solver.rhs_l[c]).sum();
     }
-    solver.kt[t - 1].copy_from(k_left.rb());
+    copy_columns(solver.kt[t - 1].as_mut(), k_left.rb());
     let l_t = solver.l.col(t - 1);
 
     // 3. Ĝᵀ = G_Iᵀ + K_tᵀ G_uᵀ into the first p columns of the left factor; G_u L_t.
-    ghat_t.copy_from(g_it);
+    copy_columns(ghat_t.rb_mut(), g_it);
     combine_columns(ghat_t, k_left.rb(), g_ut, true);
     for k in 0..p {
         solver.gul[k] = (0..m).map(|r| g_ut[(r, k)] * l_t[r]).sum();
@@ -656,7 +655,7 @@ fn run_stage(
         {
             let head = solver.left.get(..d, ..);
             let (mut left, mut right) = solver.deferred.slot(i, d);
-            left.rb_mut().get_mut(.., ..p + m).copy_from(head);
+            copy_columns(left.rb_mut().get_mut(.., ..p + m), head);
             for c in 0..m {
                 let z = col_slice_mut(left.rb_mut(), p + m + c, d);
                 if last {
@@ -786,13 +785,11 @@ impl Deferred {
         let (k, a_dim, slot) = (self.k, self.a_dim, self.pending[i]);
         let cols = slot * k..(slot + 1) * k;
         if d > a_dim {
-            matmul(
+            add_strip(
                 p.rb_mut().get_mut(..d, a_dim..d),
-                if last { Accum::Replace } else { Accum::Add },
                 self.lcat[i].get(..d, cols.clone()),
-                self.rcat[i].get(a_dim..d, cols).transpose(),
-                1.0,
-                par,
+                self.rcat[i].get(a_dim..d, cols),
+                last,
             );
         }
         if t == self.block_end {
@@ -829,6 +826,77 @@ impl Deferred {
         }
         for c in 0..self.pending[i] * self.k {
             scale_in_place(col_slice_mut(self.rcat[i].as_mut(), c, self.a_dim), by);
+        }
+    }
+}
+
+/// out = l·rᵀ (`replace`) or out += l·rᵀ: a stage's update of the strip of columns its block
+/// still reads (d × w, w ≤ bm, inner size k = p + 2m). For k ≤ 8 two columns of
+/// `out` at a time take all k terms in one pass (k loads of l per row for 2k products); larger k
+/// falls back to one axpy per term. At these sizes (w ≤ 16, k = 6 on the paper's game) faer's
+/// `matmul` spent about 3600 instructions a call on its set-up (callgrind, `kernels
+/// backward-100-1t`), more than the product. Compiled like [`run_stage`]. Allocates nothing.
+#[multiversion(targets("x86_64+avx512f+avx512vl+avx2+fma", "x86_64+avx2+fma"))]
+fn add_strip(mut out: MatMut<'_, f64>, l: MatRef<'_, f64>, r: MatRef<'_, f64>, replace: bool) {
+    let d = out.nrows();
+    debug_assert_eq!(
+        (l.nrows(), r.nrows(), r.ncols()),
+        (d, out.ncols(), l.ncols())
+    );
+    if replace {
+        for c in 0..out.ncols() {
+            col_slice_mut(out.rb_mut(), c, d).fill(0.0);
+        }
+    }
+    match l.ncols() {
+        1 => strip_terms::<1>(out, l, r),
+        2 => strip_terms::<2>(out, l, r),
+        3 => strip_terms::<3>(out, l, r),
+        4 => strip_terms::<4>(out, l, r),
+        5 => strip_terms::<5>(out, l, r),
+        6 => strip_terms::<6>(out, l, r),
+        7 => strip_terms::<7>(out, l, r),
+        8 => strip_terms::<8>(out, l, r),
+        k => {
+            for c in 0..out.ncols() {
+                let y = col_slice_mut(out.rb_mut(), c, d);
+                for t in 0..k {
+                    axpy(y, r[(c, t)], col_slice(l, t, d));
+                }
+            }
+        }
+    }
+}
+
+/// out += l·rᵀ with K = l.ncols() terms per entry, two columns of `out` per pass; each entry's
+/// terms are added left to right and then to the entry.
+#[inline(always)]
+fn strip_terms<const K: usize>(mut out: MatMut<'_, f64>, l: MatRef<'_, f64>, r: MatRef<'_, f64>) {
+    let (d, w) = out.shape();
+    let x: [&[f64]; K] = std::array::from_fn(|t| col_slice(l, t, d));
+    let row = |c: usize| -> [f64; K] { std::array::from_fn(|t| r[(c, t)]) };
+    let sum = |i: usize, b: &[f64; K]| {
+        let mut s = x[0][i] * b[0];
+        for t in 1..K {
+            s += x[t][i] * b[t];
+        }
+        s
+    };
+    let mut c = 0;
+    while c + 1 < w {
+        let (b0, b1) = (row(c), row(c + 1));
+        let (y0, y1) = out.rb_mut().get_mut(.., c..c + 2).split_at_col_mut(1);
+        let (y0, y1) = (col_slice_mut(y0, 0, d), col_slice_mut(y1, 0, d));
+        for i in 0..d {
+            y0[i] += sum(i, &b0);
+            y1[i] += sum(i, &b1);
+        }
+        c += 2;
+    }
+    if c < w {
+        let b = row(c);
+        for (i, y) in col_slice_mut(out.rb_mut(), c, d).iter_mut().enumerate() {
+            *y += sum(i, &b);
         }
     }
 }
@@ -901,12 +969,34 @@ fn combine_columns(
     );
     for j in 0..out.ncols() {
         let o = col_slice_mut(out.rb_mut(), j, d);
+        let mut terms = 0..x.ncols();
         if !accumulate {
-            o.fill(0.0);
+            // 0 + c·x in one pass: the bits of clearing the column and adding the first term.
+            match terms.next() {
+                Some(k) => {
+                    let ck = c[(k, j)];
+                    o.iter_mut()
+                        .zip(col_slice(x, k, d))
+                        .for_each(|(y, x)| *y = 0.0 + ck * x);
+                }
+                None => o.fill(0.0),
+            }
         }
-        for k in 0..x.ncols() {
+        for k in terms {
             axpy(o, c[(k, j)], col_slice(x, k, d));
         }
+    }
+}
+
+/// dst = src, column by column (both with contiguous columns, as every `Mat` and its column
+/// ranges have): a slice copy per column instead of faer's general `copy_from`, whose set-up
+/// outweighs the copy of a few columns of length d.
+#[inline(always)]
+fn copy_columns(mut dst: MatMut<'_, f64>, src: MatRef<'_, f64>) {
+    let d = dst.nrows();
+    debug_assert_eq!(dst.shape(), src.shape());
+    for j in 0..dst.ncols() {
+        col_slice_mut(dst.rb_mut(), j, d).copy_from_slice(col_slice(src, j, d));
     }
 }
 
@@ -984,6 +1074,44 @@ mod tests {
             t_max: 2,
         };
         Solver::new(dims, SolverSettings::default()).value(0);
+    }
+
+    /// `add_strip` against faer's matmul for every inner size it specializes and one beyond,
+    /// odd and even strip widths, added and replacing. Tolerance: k·ε times the sum of the
+    /// magnitudes of an entry's terms (each side rounds its k products and sums once each).
+    #[test]
+    fn strip_update_is_the_product() {
+        let f = |i: usize, j: usize, s: usize| ((i * 7 + j * 13 + s) % 17) as f64 / 8.5 - 1.0;
+        for k in 1..=10 {
+            for w in [1, 2, 5, 16] {
+                for replace in [false, true] {
+                    let d = 37;
+                    let l = Mat::from_fn(d, k, |i, j| f(i, j, 1));
+                    let r = Mat::from_fn(w, k, |i, j| f(i, j, 2) * 1e3);
+                    let start = Mat::from_fn(d, w, |i, j| f(i, j, 3));
+                    let mut ours = start.clone();
+                    add_strip(ours.as_mut(), l.as_ref(), r.as_ref(), replace);
+                    let mut reference = if replace {
+                        Mat::zeros(d, w)
+                    } else {
+                        start.clone()
+                    };
+                    reference += &l * r.transpose();
+                    let bound = (if replace {
+                        Mat::zeros(d, w)
+                    } else {
+                        start.clone()
+                    })
+                    .norm_max()
+                        + l.norm_max() * r.norm_max() * k as f64;
+                    let gap = (&ours - &reference).norm_max();
+                    assert!(
+                        gap <= (k + 1) as f64 * f64::EPSILON * bound,
+                        "k = {k}, w = {w}, replace = {replace}: {gap:e}"
+                    );
+                }
+            }
+        }
     }
 
     #[test]
