@@ -3,6 +3,7 @@
 use ddgame_game::{input_offsets, mat_to_rows, Costs};
 use ddgame_hankel::Predictors;
 use ddgame_pinv::StageInverse;
+use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::{self, BlockStructure};
 use faer::reborrow::*;
 use faer::{Accum, Col, ColRef, Mat, MatMut, MatRef, Par};
@@ -452,8 +453,8 @@ impl Solver {
 /// that the O(d) column loops of a stage run on wide vectors. `multiversion` builds its AVX-512
 /// version for Ice Lake's set (VBMI, IFMA, GFNI, …) unless compiled with
 /// `--cfg multiversion_allow_slow_avx512`; on CPUs with AVX-512 F/CD/BW/DQ/VL only, such as the
-/// benchmark machine's Xeon, the AVX2 version runs (forced to AVX-512 there: backward sweeps
-/// 0.96–0.98×). Rust never fuses or reorders floating-point operations, so every version gives
+/// Xeon of the benchmark runs before 2026-12-17, the AVX2 version runs (forced to AVX-512 there:
+/// backward sweeps 0.96–0.98×); the AMD host since has no AVX-512. Rust never fuses or reorders floating-point operations, so every version gives
 /// the same bits.
 #[multiversion(targets("x86_64+avx512f+avx512vl+avx2+fma", "x86_64+avx2+fma"))]
 fn run_stage(
@@ -831,11 +832,12 @@ impl Deferred {
 }
 
 /// out = l·rᵀ (`replace`) or out += l·rᵀ: a stage's update of the strip of columns its block
-/// still reads (d × w, w ≤ bm, inner size k = p + 2m). For k ≤ 8 two columns of
-/// `out` at a time take all k terms in one pass (k loads of l per row for 2k products); larger k
-/// falls back to one axpy per term. At these sizes (w ≤ 16, k = 6 on the paper's game) faer's
-/// `matmul` spent about 3600 instructions a call on its set-up (callgrind, `kernels
-/// backward-100-1t`), more than the product. Compiled like [`run_stage`]. Allocates nothing.
+/// still reads (d × w, w ≤ bm, inner size k = p + 2m). For k ≤ 8 two columns of `out` at a
+/// time take all k terms in one pass (k loads of l per row for 2k products): at these sizes
+/// (w ≤ 16, k = 6 on the paper's game) faer's `matmul` spent about 3600 instructions a call on
+/// its set-up (callgrind, `kernels backward-100-1t`), more than the product. A larger k, whose
+/// product pays for the set-up, stays with faer's `matmul`, on one thread (a strip is too small
+/// to split). Compiled like [`run_stage`]. Allocates nothing.
 #[multiversion(targets("x86_64+avx512f+avx512vl+avx2+fma", "x86_64+avx2+fma"))]
 fn add_strip(mut out: MatMut<'_, f64>, l: MatRef<'_, f64>, r: MatRef<'_, f64>, replace: bool) {
     let d = out.nrows();
@@ -857,14 +859,7 @@ fn add_strip(mut out: MatMut<'_, f64>, l: MatRef<'_, f64>, r: MatRef<'_, f64>, r
         6 => strip_terms::<6>(out, l, r),
         7 => strip_terms::<7>(out, l, r),
         8 => strip_terms::<8>(out, l, r),
-        k => {
-            for c in 0..out.ncols() {
-                let y = col_slice_mut(out.rb_mut(), c, d);
-                for t in 0..k {
-                    axpy(y, r[(c, t)], col_slice(l, t, d));
-                }
-            }
-        }
+        _ => matmul(out, Accum::Add, l, r.transpose(), 1.0, Par::Seq),
     }
 }
 
