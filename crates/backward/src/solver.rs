@@ -454,8 +454,8 @@ impl Solver {
 /// version for Ice Lake's set (VBMI, IFMA, GFNI, …) unless compiled with
 /// `--cfg multiversion_allow_slow_avx512`; on CPUs with AVX-512 F/CD/BW/DQ/VL only, such as the
 /// Xeon of the benchmark runs before 2026-12-17, the AVX2 version runs (forced to AVX-512 there:
-/// backward sweeps 0.96–0.98×); the AMD host since has no AVX-512. Rust never fuses or reorders floating-point operations, so every version gives
-/// the same bits.
+/// backward sweeps 0.96–0.98×); the AMD host since has no AVX-512. Rust never fuses or reorders
+/// floating-point operations, so every version gives the same bits.
 #[multiversion(targets("x86_64+avx512f+avx512vl+avx2+fma", "x86_64+avx2+fma"))]
 fn run_stage(
     solver: &mut Solver,
@@ -791,6 +791,7 @@ impl Deferred {
                 self.lcat[i].get(..d, cols.clone()),
                 self.rcat[i].get(a_dim..d, cols),
                 last,
+                par,
             );
         }
         if t == self.block_end {
@@ -836,10 +837,16 @@ impl Deferred {
 /// time take all k terms in one pass (k loads of l per row for 2k products): at these sizes
 /// (w ≤ 16, k = 6 on the paper's game) faer's `matmul` spent about 3600 instructions a call on
 /// its set-up (callgrind, `kernels backward-100-1t`), more than the product. A larger k, whose
-/// product pays for the set-up, stays with faer's `matmul`, on one thread (a strip is too small
-/// to split). Compiled like [`run_stage`]. Allocates nothing.
+/// product pays for the set-up, stays with faer's `matmul` on `par`, as the triangle's product
+/// does. Compiled like [`run_stage`]. Allocates nothing.
 #[multiversion(targets("x86_64+avx512f+avx512vl+avx2+fma", "x86_64+avx2+fma"))]
-fn add_strip(mut out: MatMut<'_, f64>, l: MatRef<'_, f64>, r: MatRef<'_, f64>, replace: bool) {
+fn add_strip(
+    mut out: MatMut<'_, f64>,
+    l: MatRef<'_, f64>,
+    r: MatRef<'_, f64>,
+    replace: bool,
+    par: Par,
+) {
     let d = out.nrows();
     debug_assert_eq!(
         (l.nrows(), r.nrows(), r.ncols()),
@@ -859,7 +866,7 @@ fn add_strip(mut out: MatMut<'_, f64>, l: MatRef<'_, f64>, r: MatRef<'_, f64>, r
         6 => strip_terms::<6>(out, l, r),
         7 => strip_terms::<7>(out, l, r),
         8 => strip_terms::<8>(out, l, r),
-        _ => matmul(out, Accum::Add, l, r.transpose(), 1.0, Par::Seq),
+        _ => matmul(out, Accum::Add, l, r.transpose(), 1.0, par),
     }
 }
 
@@ -1085,20 +1092,10 @@ mod tests {
                     let r = Mat::from_fn(w, k, |i, j| f(i, j, 2) * 1e3);
                     let start = Mat::from_fn(d, w, |i, j| f(i, j, 3));
                     let mut ours = start.clone();
-                    add_strip(ours.as_mut(), l.as_ref(), r.as_ref(), replace);
-                    let mut reference = if replace {
-                        Mat::zeros(d, w)
-                    } else {
-                        start.clone()
-                    };
-                    reference += &l * r.transpose();
-                    let bound = (if replace {
-                        Mat::zeros(d, w)
-                    } else {
-                        start.clone()
-                    })
-                    .norm_max()
-                        + l.norm_max() * r.norm_max() * k as f64;
+                    add_strip(ours.as_mut(), l.as_ref(), r.as_ref(), replace, Par::Seq);
+                    let base = if replace { Mat::zeros(d, w) } else { start };
+                    let reference = &base + &l * r.transpose();
+                    let bound = base.norm_max() + l.norm_max() * r.norm_max() * k as f64;
                     let gap = (&ours - &reference).norm_max();
                     assert!(
                         gap <= (k + 1) as f64 * f64::EPSILON * bound,
