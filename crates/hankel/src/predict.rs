@@ -22,7 +22,7 @@ use ddgame_pinv::{rank_of_singular_values, RankInfo, Tolerance};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::qr::no_pivoting::factor as qr;
 use faer::reborrow::*;
-use faer::{Col, ColRef, Mat, MatRef, Par};
+use faer::{Col, ColRef, Mat, MatMut, MatRef, Par};
 use serde::{Deserialize, Serialize};
 
 use crate::data::{column, column_mut, columns, hankel_transposed, DataMatrix, RowLayout};
@@ -44,7 +44,12 @@ pub struct PredictorInfo {
     /// ‖H_L‖_F, an upper bound of σ_1).
     pub threshold: f64,
     /// ‖part of Y_f outside the span of col(U_p, Y_p, U_f)‖_F / ‖H_L‖_F: zero for exact data.
+    /// An upper bound of it when `output_residual_is_bound`.
     pub output_residual: f64,
+    /// Whether `output_residual` is the bound by which the factorization stopped at each
+    /// stage's reflectors (the outputs' distance from the rows of M_t, at most half of
+    /// `output_threshold`, so rounding for exact data), rather than the distance itself.
+    pub output_residual_is_bound: bool,
     /// Threshold the output pivots are judged by: `threshold` times the condition number
     /// σ_1/σ_r of the past block, the error an unpivoted QR leaves in them.
     pub output_threshold: f64,
@@ -78,13 +83,15 @@ pub struct Predictors {
 impl Predictors {
     /// Factors the depth-(T_ini + T_max) data matrix once and forms every G_t.
     ///
-    /// Cost: one thin QR of the columns × (m+p)L matrix Xᵀ (2·columns·((m+p)L)² flops) and
-    /// an SVD of its past block (columns × T_ini(m+p)), then O(q((m+p)L)²) on the triangle
-    /// (q = T_ini(m+p) − rank of the past block) and O(p m² T_max³) for the triangular
-    /// solves. Allocates Xᵀ (refused beyond `opts.max_elements`; mapped on huge pages where the
-    /// system offers them, as it is the largest block of fresh memory; the QR works in it, and
-    /// the triangle is read in place), the re-triangularized future rows (zeroed on another rayon
-    /// worker while the QR runs), and the G_t themselves.
+    /// Cost: one thin QR of the columns × (m+p)L matrix Xᵀ (2·columns·((m+p)L)² flops), of
+    /// which the future outputs take only their own stages' part when they lie in the rows of
+    /// M (exact data; [`CausalQr`]), and an SVD of its past block (columns × T_ini(m+p)), then
+    /// O(q((m+p)L)²) on the triangle (q = T_ini(m+p) − rank of the past block) and
+    /// O(p m² T_max³) for the triangular solves. Allocates Xᵀ (refused beyond
+    /// `opts.max_elements`; mapped on huge pages where the system offers them, as it is the
+    /// largest block of fresh memory; the QR works in it, and the triangle is read in place),
+    /// the re-triangularized future rows (zeroed on another rayon worker while the QR runs), and
+    /// the G_t themselves.
     pub fn new(
         data: &[Trajectory],
         t_ini: usize,
@@ -129,28 +136,56 @@ impl Predictors {
         let r0 = past_rank.rank;
         let k = c.min(n_rows);
         let fut = n_rows - r0_rows;
+        let tm_max = t_max * m;
+        let mcols = r0_rows + tm_max;
+        // ‖H_L‖_F, taken before the QR: the factored matrix holds reflectors below R, and the
+        // outputs' part beyond their stage's reflectors unfactored (see [`CausalQr`]).
+        let z_norm = xt.as_ref().norm_l2();
+        let threshold = opts.tol.threshold(n_rows, c, z_norm);
         // Z = Rᵀ is read as a transposed view of the factored Xᵀ, not copied; the factor of
         // `retriangularize` is zeroed on another worker while the QR runs. In a fresh process
         // every page of a new matrix costs a page fault (2–5 µs on the machine of
         // docs/benchmarks.md), and R, Rᵀ and that factor are each about the size of Xᵀ at
         // T_max = 100.
-        let (r, lower) = rayon::join(
-            || qr_r(xt.as_mut(), qr_parallelism(c, n_rows)),
+        let (mut qr, lower) = rayon::join(
+            || CausalQr::new(xt.as_mut(), mcols, (m, p), t_max, qr_parallelism(c, n_rows)),
             || Mat::<f64>::zeros(fut, (k - r0).min(fut)),
         );
-        let z = r.transpose();
-        let z_norm = z.norm_l2();
-        let threshold = opts.tol.threshold(n_rows, c, z_norm);
 
-        // Compress the past block col(U_p, Y_p) to a basis of its range.
+        // Compress the past block col(U_p, Y_p) to a basis of its range: the SVD of its rows
+        // of Z (R's past columns above their diagonal; below it lie reflectors still needed).
         let kw = r0_rows.min(k);
-        let zw = z.get(..r0_rows, ..kw);
+        let factored = xt.as_ref();
+        let zw = Mat::from_fn(
+            r0_rows,
+            kw,
+            |i, j| if j <= i { factored[(j, i)] } else { 0.0 },
+        );
         let svd = zw
             .thin_svd()
             .map_err(|_| ddgame_pinv::PinvError::NoConvergence)?;
         let s: Vec<f64> = (0..kw).map(|j| svd.S()[j]).collect();
         let basis = svd.U().get(.., ..r0).to_owned();
         let sigma = &s[..r0];
+        let kappa_past = if r0 > 0 {
+            sigma[0] / sigma[r0 - 1]
+        } else {
+            1.0
+        };
+        let output_threshold = threshold * kappa_past.max(1.0);
+
+        // The outputs' distance from the rows of M decides whether the rest of Qᵀ is needed:
+        // every pivot of the output rows is at most that distance, and the bound counts it
+        // only when the QR's reflectors are as many as the rank decisions give M (r0 + T_max·m),
+        // so that no direction of M that the compression drops is left out of it. Half the
+        // threshold leaves room for the rounding of the two ways of measuring it.
+        let unexplained = qr.unexplained(xt.as_ref());
+        let exact_outputs = qr.reflectors == r0 + tm_max && unexplained <= 0.5 * output_threshold;
+        if !exact_outputs {
+            qr.complete(xt.as_mut());
+        }
+        let r = qr.triangle(xt.as_mut(), k);
+        let z = r.transpose();
 
         // Future rows in the rotated coordinates: [C1 | C2 | rest]; re-triangularize [C2 | rest].
         let rotated = z.get(r0_rows.., ..kw) * svd.V();
@@ -159,7 +194,6 @@ impl Predictors {
         // Xᵀ (columns × rows, the largest matrix of the data layer) is not needed from here on.
         drop(xt);
         let k2 = lower.ncols();
-        let tm_max = t_max * m;
         if k2 < tm_max {
             return Err(HankelError::NotEnoughData {
                 depth,
@@ -179,21 +213,16 @@ impl Predictors {
                 });
             }
         }
-        let resid = lower.get(tm_max.., tm_max..);
-        let output_residual = if z_norm > 0.0 {
-            resid.norm_l2() / z_norm
+        let relative = |norm: f64| if z_norm > 0.0 { norm / z_norm } else { 0.0 };
+        let (output_residual, extra) = if qr.completed {
+            let resid = lower.get(tm_max.., tm_max..);
+            let extra = (tm_max..k2)
+                .filter(|&j| lower[(j, j)].abs() > output_threshold)
+                .count();
+            (relative(resid.norm_l2()), extra)
         } else {
-            0.0
+            (relative(unexplained), 0)
         };
-        let kappa_past = if r0 > 0 {
-            sigma[0] / sigma[r0 - 1]
-        } else {
-            1.0
-        };
-        let output_threshold = threshold * kappa_past.max(1.0);
-        let extra = (tm_max..k2)
-            .filter(|&j| lower[(j, j)].abs() > output_threshold)
-            .count();
         let info = PredictorInfo {
             depth,
             columns: c,
@@ -201,16 +230,14 @@ impl Predictors {
             min_input_pivot,
             threshold,
             output_residual,
+            output_residual_is_bound: !qr.completed,
             output_threshold,
             rank: r0 + tm_max + extra,
         };
 
         // G_t = [(Y_a − X_t C_t) Σ^{-1} Uᵀ, X_t], X_t = Y_b L_t^{-1}, a group of stages at a time.
         let mut g = Vec::with_capacity(t_max);
-        let groups = STAGE_GROUPS.min(t_max);
-        for group in 0..groups {
-            let first = group * t_max / groups + 1;
-            let last = (group + 1) * t_max / groups;
+        for (first, last) in stage_groups(t_max) {
             g.extend(predictor_group(
                 &lower,
                 &c1,
@@ -324,13 +351,20 @@ impl Predictors {
     }
 }
 
-/// Stages per call of [`predictor_group`]. Each group solves against the leading block of L that
+/// Groups of stages per call of [`predictor_group`] (and per application of Qᵀ to the future
+/// outputs in [`CausalQr`]). Each group solves against the leading block of L that
 /// its last stage needs, so eight equal groups do Σg²/8³ = 0.40 of the flops of one solve of all
 /// stages against the whole of L; one stage at a time does 1/3, but with only p right-hand sides
 /// per solve and a product per stage. Measured on the paper's data (`benches/ab.sh`,
 /// predictors-500-100): 8 and 16 groups alike, 0.83–0.85× of one stage at a time; 4 groups
 /// were slower than either.
 const STAGE_GROUPS: usize = 8;
+
+/// The stage groups (first, last) of T_max stages: `STAGE_GROUPS` of them, as equal as they come.
+fn stage_groups(t_max: usize) -> impl Iterator<Item = (usize, usize)> {
+    let groups = STAGE_GROUPS.min(t_max);
+    (0..groups).map(move |g| (g * t_max / groups + 1, (g + 1) * t_max / groups))
+}
 
 /// G_tᵀ for the stages `stages` = s..=e, from the lower triangle of the future rows, C1, U and Σ
 /// of the past block (see [`Predictors::new`]).
@@ -397,6 +431,192 @@ fn qr_parallelism(rows: usize, cols: usize) -> Par {
         Par::Seq
     } else {
         faer::get_global_parallelism()
+    }
+}
+
+/// The data matrix Xᵀ = [Mᵀ | Y_fᵀ] with M = M_{T_max}, factored in place as far as the
+/// predictors read it.
+///
+/// The columns of M (the past block and the future inputs) get a Householder QR, Mᵀ = Q R_M.
+/// Qᵀ is then applied to the future outputs stage group by stage group, and to the outputs of
+/// stages s..=e only through the reflectors of M_e's columns (at most T_ini(m + p) + e·m of
+/// them): G_t reads the outputs of stage t only in the coordinates of M_t's rows. Below those
+/// coordinates each group's columns hold the part of its outputs outside the span of the
+/// reflectors applied to it, whose norm ([`CausalQr::unexplained`]) bounds the outputs'
+/// distance from the rows of M. When that is rounding, as it is for exact data, the outputs
+/// need nothing more: the rest of Qᵀ (about a fifth of the flops of a full QR at T_max = 100 on
+/// the paper's data) is skipped. Otherwise [`CausalQr::complete`] applies it and factors the
+/// rows below M's, which leaves R as one QR of the whole of Xᵀ would.
+///
+/// Reflector j is stored, as faer leaves it, below the diagonal of column j, and faer's
+/// triangular block factors (`factor`, block size × reflectors) serve any run of consecutive
+/// reflectors through a principal submatrix: the entries of faer's factor are inner products of
+/// the reflectors themselves.
+struct CausalQr {
+    factor: Mat<f64>,
+    /// The reflectors of M, as many as faer's QR advanced (its rank count).
+    reflectors: usize,
+    /// Columns of M.
+    mcols: usize,
+    /// Per stage group, its output columns and the reflectors applied to them so far.
+    groups: Vec<(std::ops::Range<usize>, usize)>,
+    par: Par,
+    /// Whether Qᵀ reached every output column in full and the rows below M's were factored.
+    completed: bool,
+}
+
+impl CausalQr {
+    /// Factors M's columns of `xt` and applies each group's part of Qᵀ to its outputs.
+    fn new(
+        mut xt: MatMut<'_, f64>,
+        mcols: usize,
+        (m, p): (usize, usize),
+        t_max: usize,
+        par: Par,
+    ) -> CausalQr {
+        let rows = xt.nrows();
+        let r0_rows = mcols - t_max * m;
+        let size = rows.min(mcols);
+        let bs = qr::recommended_block_size::<f64>(rows, xt.ncols());
+        let mut factor = Mat::<f64>::zeros(bs, size.max(1));
+        let mut reflectors = 0;
+        if size > 0 {
+            let mut mem = MemBuffer::new(qr::qr_in_place_scratch::<f64>(
+                rows,
+                mcols,
+                bs,
+                par,
+                Default::default(),
+            ));
+            reflectors = qr::qr_in_place(
+                xt.rb_mut().get_mut(.., ..mcols),
+                factor.as_mut().get_mut(.., ..size),
+                par,
+                MemStack::new(&mut mem),
+                Default::default(),
+            )
+            .rank;
+        }
+        let groups = stage_groups(t_max)
+            .map(|(s, e)| {
+                (
+                    mcols + (s - 1) * p..mcols + e * p,
+                    (r0_rows + e * m).min(reflectors),
+                )
+            })
+            .collect();
+        let mut qr = CausalQr {
+            factor,
+            reflectors,
+            mcols,
+            groups,
+            par,
+            completed: false,
+        };
+        qr.apply_to_outputs(xt, |_| 0, |applied| applied);
+        qr
+    }
+
+    /// Applies reflectors from(g)..to(g) to the outputs of each group g (`to` given the
+    /// reflectors applied so far), block by block of faer's factor.
+    fn apply_to_outputs(
+        &mut self,
+        xt: MatMut<'_, f64>,
+        from: impl Fn(usize) -> usize,
+        to: impl Fn(usize) -> usize,
+    ) {
+        let rows = xt.nrows();
+        let bs = self.factor.nrows();
+        let widest = self.groups.iter().map(|(c, _)| c.len()).max().unwrap_or(0);
+        let mut mem = MemBuffer::new(
+            faer::linalg::householder::apply_block_householder_transpose_on_the_left_in_place_scratch::<
+                f64,
+            >(rows, bs, widest),
+        );
+        let (m_part, mut outputs) = xt.split_at_col_mut(self.mcols);
+        let m_part = m_part.rb();
+        for (cols, applied) in &mut self.groups {
+            let (lo, hi) = (from(*applied), to(*applied));
+            let target = outputs
+                .rb_mut()
+                .get_mut(.., cols.start - self.mcols..cols.end - self.mcols);
+            apply_reflectors(
+                m_part,
+                self.factor.as_ref(),
+                lo..hi,
+                target,
+                self.par,
+                MemStack::new(&mut mem),
+            );
+            *applied = hi;
+        }
+    }
+
+    /// ‖each group's outputs below the coordinates of the reflectors applied to it‖_F, before
+    /// completion: at least the distance of the future outputs from the rows of M (a
+    /// projection onto fewer of M's directions leaves more out).
+    fn unexplained(&self, xt: MatRef<'_, f64>) -> f64 {
+        self.groups
+            .iter()
+            .map(|(cols, applied)| xt.get(*applied.., cols.clone()).squared_norm_l2())
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// The rest of Qᵀ on every output column, then the QR of the rows below M's coordinates.
+    fn complete(&mut self, mut xt: MatMut<'_, f64>) {
+        let reflectors = self.reflectors;
+        self.apply_to_outputs(xt.rb_mut(), |applied| applied, |_| reflectors);
+        let mcols = self.mcols;
+        qr_r(xt.get_mut(reflectors.., mcols..), self.par);
+        self.completed = true;
+    }
+
+    /// R (the leading `k` rows) with exact zeros below its diagonal, as a view of `xt`: M's
+    /// reflectors are cleared from under R_M, and once complete, those of the rows below M's
+    /// coordinates from under the output columns' triangle, which starts at row `reflectors`.
+    /// Before completion the output columns below their applied reflectors hold the part of
+    /// them not yet rotated, which the predictors never read.
+    fn triangle<'a>(&self, mut xt: MatMut<'a, f64>, k: usize) -> MatRef<'a, f64> {
+        for j in 0..self.mcols.min(k) {
+            xt.rb_mut().get_mut(j + 1..k, j).fill(0.0);
+        }
+        if self.completed {
+            for j in self.mcols..xt.ncols() {
+                let below = (self.reflectors + j - self.mcols + 1).min(k);
+                xt.rb_mut().get_mut(below..k, j).fill(0.0);
+            }
+        }
+        xt.into_const().get(..k, ..)
+    }
+}
+
+/// Qᵀ for the reflectors `range` of a QR that faer left in `basis` (reflector j below the
+/// diagonal of column j) with block factors `factor` (block size × reflectors), applied to
+/// `target` from the left, one block (or part of one) at a time. Allocates nothing (scratch in
+/// `stack`: block size × target columns).
+fn apply_reflectors(
+    basis: MatRef<'_, f64>,
+    factor: MatRef<'_, f64>,
+    range: std::ops::Range<usize>,
+    mut target: MatMut<'_, f64>,
+    par: Par,
+    stack: &mut MemStack,
+) {
+    let bs = factor.nrows();
+    let mut lo = range.start;
+    while lo < range.end {
+        let start = lo / bs * bs;
+        let hi = (start + bs).min(range.end);
+        faer::linalg::householder::apply_block_householder_transpose_on_the_left_in_place_with_conj(
+            basis.get(lo.., lo..hi),
+            factor.get(lo - start..hi - start, lo..hi),
+            faer::Conj::Yes,
+            target.rb_mut().get_mut(lo.., ..),
+            par,
+            stack,
+        );
+        lo = hi;
     }
 }
 
@@ -591,7 +811,8 @@ pub fn predictors_for_horizon(
 
 #[cfg(test)]
 mod tests {
-    use super::{qr_r, retriangularize};
+    use super::{qr_r, retriangularize, stage_groups, CausalQr};
+    use ddgame_testkit::sysdata::{random_mat, rng};
     use faer::{Mat, Par};
 
     /// `qr_r` leaves R in place with exact zeros below its diagonal and RᵀR = AᵀA, for tall,
@@ -621,6 +842,85 @@ mod tests {
                 gap <= tol,
                 "({rows}, {cols}): |RᵀR − AᵀA| = {gap:e} > {tol:e}"
             );
+        }
+    }
+
+    /// [`CausalQr`] on dense random matrices (M of full rank, outputs far from its rows): each
+    /// group's coordinates within its applied reflectors are those of the completed
+    /// factorization, what lies below them bounds the outputs' distance from the rows of M,
+    /// and completion leaves R with zeros below its diagonal and RᵀR = AᵀA, the distance being
+    /// then ‖Y − Y M⁺M‖_F (least squares by faer's SVD). Tolerances: 8·rows·ε·‖A‖² for the
+    /// Gram matrix, 8·rows·ε·‖A‖ for coordinates and distances.
+    #[test]
+    fn causal_qr_applies_each_stage_group_its_own_reflectors() {
+        // (rows, t_ini, t_max, m, p): tall, with fewer rows than M + outputs, and short.
+        for (rows, t_ini, t_max, m, p) in [
+            (60, 2, 9, 2, 1),
+            (30, 1, 10, 1, 2),
+            (14, 1, 6, 1, 1),
+            (10, 1, 12, 1, 1),
+        ] {
+            let (r0_rows, mcols) = (t_ini * (m + p), t_ini * (m + p) + t_max * m);
+            let cols = mcols + t_max * p;
+            let a = random_mat(&mut rng(rows as u64), rows, cols, 1.0);
+            let mut f = a.clone();
+            let mut qr = CausalQr::new(f.as_mut(), mcols, (m, p), t_max, Par::Seq);
+            assert_eq!(qr.reflectors, rows.min(mcols));
+            let partial = f.clone();
+            let bound = qr.unexplained(f.as_ref());
+            let applied: Vec<_> = qr.groups.clone();
+            for (g, (s, e)) in stage_groups(t_max).enumerate() {
+                assert_eq!(applied[g].0, mcols + (s - 1) * p..mcols + e * p);
+                assert_eq!(applied[g].1, (r0_rows + e * m).min(rows.min(mcols)));
+            }
+            qr.complete(f.as_mut());
+            let k = rows.min(cols);
+            let r = qr.triangle(f.as_mut(), k).to_owned();
+            let exact = r.get(qr.reflectors.., mcols..).norm_l2();
+            let scale = a.norm_l2();
+            let tol = 8.0 * rows as f64 * f64::EPSILON;
+            for (cols_g, k_g) in &applied {
+                let gap = (partial.get(..*k_g, cols_g.clone()) - r.get(..*k_g, cols_g.clone()))
+                    .norm_max();
+                assert!(
+                    gap <= tol * scale,
+                    "({rows}, {t_max}): coordinates moved by {gap:e}"
+                );
+            }
+            assert!(
+                bound >= exact - tol * scale,
+                "bound {bound:e} < distance {exact:e}"
+            );
+            let mt = a.get(.., ..mcols);
+            let y = a.get(.., mcols..);
+            let (pinv, _) = ddgame_pinv::pinv(mt, ddgame_pinv::Tolerance::Default).unwrap();
+            let dist = (y - mt * (&pinv * y)).norm_l2();
+            assert!(
+                (exact - dist).abs() <= tol * scale,
+                "distance {exact:e}, by SVD {dist:e}"
+            );
+            if rows > mcols {
+                assert!(
+                    bound > exact * (1.0 + 1e-3),
+                    "nothing left to bound: {bound:e}"
+                );
+            }
+            for j in 0..cols {
+                let below = if j < mcols {
+                    j + 1
+                } else {
+                    qr.reflectors + j - mcols + 1
+                };
+                for i in below.min(k)..k {
+                    assert_eq!(
+                        r[(i, j)],
+                        0.0,
+                        "({rows}, {t_max}): R below its diagonal at ({i}, {j})"
+                    );
+                }
+            }
+            let gram = (r.transpose() * &r - a.transpose() * &a).norm_max();
+            assert!(gram <= tol * scale * scale, "|RᵀR − AᵀA| = {gram:e}");
         }
     }
 
