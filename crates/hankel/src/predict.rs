@@ -466,7 +466,9 @@ struct CausalQr {
 }
 
 impl CausalQr {
-    /// Factors M's columns of `xt` and applies each group's part of Qᵀ to its outputs.
+    /// Factors M's columns of `xt` and applies each group's part of Qᵀ to its outputs, the
+    /// groups side by side on the rayon pool (one after the other where faer's global
+    /// parallelism is `Par::Seq`).
     fn new(
         mut xt: MatMut<'_, f64>,
         mcols: usize,
@@ -517,38 +519,49 @@ impl CausalQr {
         qr
     }
 
-    /// Applies reflectors from(g)..to(g) to the outputs of each group g (`to` given the
-    /// reflectors applied so far), block by block of faer's factor.
+    /// Applies reflectors from(g)..to(g) to the outputs of each group g (both given the
+    /// reflectors applied so far), block by block of faer's factor. Allocates one scratch of
+    /// block size × group width per group.
     fn apply_to_outputs(
         &mut self,
         xt: MatMut<'_, f64>,
-        from: impl Fn(usize) -> usize,
-        to: impl Fn(usize) -> usize,
+        from: impl Fn(usize) -> usize + Sync,
+        to: impl Fn(usize) -> usize + Sync,
     ) {
+        use rayon::prelude::*;
         let rows = xt.nrows();
         let bs = self.factor.nrows();
-        let widest = self.groups.iter().map(|(c, _)| c.len()).max().unwrap_or(0);
-        let mut mem = MemBuffer::new(
-            faer::linalg::householder::apply_block_householder_transpose_on_the_left_in_place_scratch::<
-                f64,
-            >(rows, bs, widest),
-        );
         let (m_part, mut outputs) = xt.split_at_col_mut(self.mcols);
-        let m_part = m_part.rb();
-        for (cols, applied) in &mut self.groups {
+        let (m_part, factor, par) = (m_part.rb(), self.factor.as_ref(), self.par);
+        let mut targets = Vec::with_capacity(self.groups.len());
+        for (cols, _) in &self.groups {
+            let (target, rest) = outputs.split_at_col_mut(cols.len());
+            targets.push(target);
+            outputs = rest;
+        }
+        let apply = |((cols, applied), target): (
+            &mut (std::ops::Range<usize>, usize),
+            MatMut<'_, f64>,
+        )| {
             let (lo, hi) = (from(*applied), to(*applied));
-            let target = outputs
-                .rb_mut()
-                .get_mut(.., cols.start - self.mcols..cols.end - self.mcols);
-            apply_reflectors(
-                m_part,
-                self.factor.as_ref(),
-                lo..hi,
-                target,
-                self.par,
-                MemStack::new(&mut mem),
+            let mut mem = MemBuffer::new(
+                faer::linalg::householder::apply_block_householder_transpose_on_the_left_in_place_scratch::<
+                    f64,
+                >(rows, bs, cols.len()),
             );
+            apply_reflectors(m_part, factor, lo..hi, target, par, MemStack::new(&mut mem));
             *applied = hi;
+        };
+        // The groups are independent: side by side on the rayon pool unless faer is asked to
+        // run on one thread, the costliest (the deepest stages, with the most reflectors) first.
+        if matches!(faer::get_global_parallelism(), Par::Seq) {
+            self.groups.iter_mut().zip(targets).rev().for_each(apply);
+        } else {
+            self.groups
+                .par_iter_mut()
+                .zip(targets)
+                .rev()
+                .for_each(apply);
         }
     }
 
