@@ -444,7 +444,7 @@ fn qr_parallelism(rows: usize, cols: usize) -> Par {
 /// coordinates each group's columns hold the part of its outputs outside the span of the
 /// reflectors applied to it, whose norm ([`CausalQr::unexplained`]) bounds the outputs'
 /// distance from the rows of M. When that is rounding, as it is for exact data, the outputs
-/// need nothing more: the rest of Qᵀ (about a fifth of the flops of a full QR at T_max = 100 on
+/// need nothing more: the rest of Qᵀ (about a quarter of the flops of a full QR at T_max = 100 on
 /// the paper's data) is skipped. Otherwise [`CausalQr::complete`] applies it and factors the
 /// rows below M's, which leaves R as one QR of the whole of Xᵀ would.
 ///
