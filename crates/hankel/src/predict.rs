@@ -47,8 +47,9 @@ pub struct PredictorInfo {
     /// An upper bound of it when `output_residual_is_bound`.
     pub output_residual: f64,
     /// Whether `output_residual` is the bound by which the factorization stopped at each
-    /// stage's reflectors (the outputs' distance from the rows of M_t, at most half of
-    /// `output_threshold`, so rounding for exact data), rather than the distance itself.
+    /// stage group's reflectors (the outputs' distance from the span of the reflectors applied
+    /// to them, at least their distance from the rows of M, and at most half of
+    /// `output_threshold`: rounding, for exact data), rather than the distance itself.
     pub output_residual_is_bound: bool,
     /// Threshold the output pivots are judged by: `threshold` times the condition number
     /// σ_1/σ_r of the past block, the error an unpivoted QR leaves in them.
@@ -175,10 +176,11 @@ impl Predictors {
         let output_threshold = threshold * kappa_past.max(1.0);
 
         // The outputs' distance from the rows of M decides whether the rest of Qᵀ is needed:
-        // every pivot of the output rows is at most that distance, and the bound counts it
-        // only when the QR's reflectors are as many as the rank decisions give M (r0 + T_max·m),
-        // so that no direction of M that the compression drops is left out of it. Half the
-        // threshold leaves room for the rounding of the two ways of measuring it.
+        // every pivot of the output rows is at most that distance. The rows of M as the
+        // predictors see them (the compressed past block and the future inputs, independent by
+        // the pivot check below) lie in the span of the QR's reflectors; when the reflectors are
+        // as many (r0 + T_max·m) the two spaces are one, and the bound holds the distance from
+        // either. Half the threshold leaves room for the rounding of the two ways of measuring.
         let unexplained = qr.unexplained(xt.as_ref());
         let exact_outputs = qr.reflectors == r0 + tm_max && unexplained <= 0.5 * output_threshold;
         if !exact_outputs {
@@ -439,8 +441,9 @@ fn qr_parallelism(rows: usize, cols: usize) -> Par {
 ///
 /// The columns of M (the past block and the future inputs) get a Householder QR, Mᵀ = Q R_M.
 /// Qᵀ is then applied to the future outputs stage group by stage group, and to the outputs of
-/// stages s..=e only through the reflectors of M_e's columns (at most T_ini(m + p) + e·m of
-/// them): G_t reads the outputs of stage t only in the coordinates of M_t's rows. Below those
+/// stages s..=e only through the first T_ini(m + p) + e·m reflectors (those of M_e's columns,
+/// and where faer skipped dependent columns of the past block, as many of the next stages'):
+/// G_t reads the outputs of stage t only in the coordinates of M_t's rows. Below those
 /// coordinates each group's columns hold the part of its outputs outside the span of the
 /// reflectors applied to it, whose norm ([`CausalQr::unexplained`]) bounds the outputs'
 /// distance from the rows of M. When that is rounding, as it is for exact data, the outputs
@@ -449,9 +452,10 @@ fn qr_parallelism(rows: usize, cols: usize) -> Par {
 /// rows below M's, which leaves R as one QR of the whole of Xᵀ would.
 ///
 /// Reflector j is stored, as faer leaves it, below the diagonal of column j, and faer's
-/// triangular block factors (`factor`, block size × reflectors) serve any run of consecutive
-/// reflectors through a principal submatrix: the entries of faer's factor are inner products of
-/// the reflectors themselves.
+/// triangular block factors (`factor`, block size × reflectors; every block but the last holds
+/// a full block of reflectors, skipped columns or not, so blocks start at multiples of the block
+/// size) serve any run of consecutive reflectors through a principal submatrix: faer's factor
+/// holds τ on its diagonal and the reflectors' inner products above it.
 struct CausalQr {
     factor: Mat<f64>,
     /// The reflectors of M, as many as faer's QR advanced (its rank count).
@@ -479,6 +483,7 @@ impl CausalQr {
         let rows = xt.nrows();
         let r0_rows = mcols - t_max * m;
         let size = rows.min(mcols);
+        // The block size faer recommends for the whole matrix, as its QR of all of it used.
         let bs = qr::recommended_block_size::<f64>(rows, xt.ncols());
         let mut factor = Mat::<f64>::zeros(bs, size.max(1));
         let mut reflectors = 0;
@@ -553,7 +558,8 @@ impl CausalQr {
             *applied = hi;
         };
         // The groups are independent: side by side on the rayon pool unless faer is asked to
-        // run on one thread, the costliest (the deepest stages, with the most reflectors) first.
+        // run on one thread, the costliest (the deepest stages, with the most reflectors) handed
+        // out first.
         if matches!(faer::get_global_parallelism(), Par::Seq) {
             self.groups.iter_mut().zip(targets).rev().for_each(apply);
         } else {
@@ -588,16 +594,22 @@ impl CausalQr {
     /// R (the leading `k` rows) with exact zeros below its diagonal, as a view of `xt`: M's
     /// reflectors are cleared from under R_M, and once complete, those of the rows below M's
     /// coordinates from under the output columns' triangle, which starts at row `reflectors`.
-    /// Before completion the output columns below their applied reflectors hold the part of
-    /// them not yet rotated, which the predictors never read.
+    /// Before completion each group's outputs are cleared below their applied reflectors: what
+    /// lay there is at most the bound that let the factorization stop (rounding), and the
+    /// predictors read those rows only where a skipped column of M left a coordinate that
+    /// enters G_t with weight zero (the fold of `retriangularize` with T_jj = 0).
     fn triangle<'a>(&self, mut xt: MatMut<'a, f64>, k: usize) -> MatRef<'a, f64> {
         for j in 0..self.mcols.min(k) {
             xt.rb_mut().get_mut(j + 1..k, j).fill(0.0);
         }
-        if self.completed {
-            for j in self.mcols..xt.ncols() {
-                let below = (self.reflectors + j - self.mcols + 1).min(k);
-                xt.rb_mut().get_mut(below..k, j).fill(0.0);
+        for (cols, applied) in &self.groups {
+            for j in cols.clone() {
+                let below = if self.completed {
+                    self.reflectors + j - self.mcols + 1
+                } else {
+                    *applied
+                };
+                xt.rb_mut().get_mut(below.min(k)..k, j).fill(0.0);
             }
         }
         xt.into_const().get(..k, ..)
@@ -858,51 +870,66 @@ mod tests {
         }
     }
 
-    /// [`CausalQr`] on dense random matrices (M of full rank, outputs far from its rows): each
-    /// group's coordinates within its applied reflectors are those of the completed
-    /// factorization, what lies below them bounds the outputs' distance from the rows of M,
-    /// and completion leaves R with zeros below its diagonal and RᵀR = AᵀA, the distance being
-    /// then ‖Y − Y M⁺M‖_F (least squares by faer's SVD). Tolerances: 8·rows·ε·‖A‖² for the
-    /// Gram matrix, 8·rows·ε·‖A‖ for coordinates and distances.
+    /// [`CausalQr`] on dense random matrices, with M of full rank or with one past column the
+    /// sum of two others (which faer's QR skips, as it skips the dependent past columns of
+    /// exact data): each group's coordinates within its applied reflectors are those of faer's
+    /// QR of the whole matrix, what lies below them bounds the outputs' distance from the rows
+    /// of M (strictly, where M has fewer columns than rows), and completion leaves R with zeros
+    /// below its diagonal and RᵀR = AᵀA, the distance being then ‖Y − Y M⁺M‖_F (least squares
+    /// by faer's SVD). Tolerances: 8·rows·ε·‖A‖² for the Gram matrix, 8·rows·ε·‖A‖ for
+    /// coordinates and distances.
     #[test]
     fn causal_qr_applies_each_stage_group_its_own_reflectors() {
-        // (rows, t_ini, t_max, m, p): tall, with fewer rows than M + outputs, and short.
-        for (rows, t_ini, t_max, m, p) in [
-            (60, 2, 9, 2, 1),
-            (30, 1, 10, 1, 2),
-            (14, 1, 6, 1, 1),
-            (10, 1, 12, 1, 1),
+        // (rows, t_ini, t_max, m, p, dependent past column): tall, with fewer rows than M and
+        // the outputs, short, and with fewer rows than M.
+        for (rows, t_ini, t_max, m, p, dependent) in [
+            (60, 2, 9, 2, 1, false),
+            (60, 2, 9, 2, 1, true),
+            (30, 1, 10, 1, 2, false),
+            (30, 1, 10, 1, 2, true),
+            (14, 1, 6, 1, 1, false),
+            (10, 1, 12, 1, 1, false),
         ] {
+            let case = format!("({rows}, {t_max}, dependent {dependent})");
             let (r0_rows, mcols) = (t_ini * (m + p), t_ini * (m + p) + t_max * m);
             let cols = mcols + t_max * p;
-            let a = random_mat(&mut rng(rows as u64), rows, cols, 1.0);
+            let mut a = random_mat(&mut rng(rows as u64), rows, cols, 1.0);
+            if dependent {
+                for i in 0..rows {
+                    a[(i, r0_rows - 1)] = a[(i, 0)] + a[(i, 1)];
+                }
+            }
+            let mut whole = a.clone();
+            let r_whole = qr_r(whole.as_mut(), Par::Seq).to_owned();
+
             let mut f = a.clone();
             let mut qr = CausalQr::new(f.as_mut(), mcols, (m, p), t_max, Par::Seq);
-            assert_eq!(qr.reflectors, rows.min(mcols));
+            assert_eq!(
+                qr.reflectors,
+                rows.min(mcols) - dependent as usize,
+                "{case}"
+            );
             let partial = f.clone();
             let bound = qr.unexplained(f.as_ref());
             let applied: Vec<_> = qr.groups.clone();
+            let scale = a.norm_l2();
+            let tol = 8.0 * rows as f64 * f64::EPSILON;
             for (g, (s, e)) in stage_groups(t_max).enumerate() {
-                assert_eq!(applied[g].0, mcols + (s - 1) * p..mcols + e * p);
-                assert_eq!(applied[g].1, (r0_rows + e * m).min(rows.min(mcols)));
+                let (cols_g, k_g) = &applied[g];
+                assert_eq!(*cols_g, mcols + (s - 1) * p..mcols + e * p);
+                assert_eq!(*k_g, (r0_rows + e * m).min(qr.reflectors));
+                let gap = (partial.get(..*k_g, cols_g.clone())
+                    - r_whole.get(..*k_g, cols_g.clone()))
+                .norm_max();
+                assert!(gap <= tol * scale, "{case}: coordinates off by {gap:e}");
             }
             qr.complete(f.as_mut());
             let k = rows.min(cols);
             let r = qr.triangle(f.as_mut(), k).to_owned();
             let exact = r.get(qr.reflectors.., mcols..).norm_l2();
-            let scale = a.norm_l2();
-            let tol = 8.0 * rows as f64 * f64::EPSILON;
-            for (cols_g, k_g) in &applied {
-                let gap = (partial.get(..*k_g, cols_g.clone()) - r.get(..*k_g, cols_g.clone()))
-                    .norm_max();
-                assert!(
-                    gap <= tol * scale,
-                    "({rows}, {t_max}): coordinates moved by {gap:e}"
-                );
-            }
             assert!(
                 bound >= exact - tol * scale,
-                "bound {bound:e} < distance {exact:e}"
+                "{case}: bound {bound:e} < distance {exact:e}"
             );
             let mt = a.get(.., ..mcols);
             let y = a.get(.., mcols..);
@@ -910,12 +937,12 @@ mod tests {
             let dist = (y - mt * (&pinv * y)).norm_l2();
             assert!(
                 (exact - dist).abs() <= tol * scale,
-                "distance {exact:e}, by SVD {dist:e}"
+                "{case}: distance {exact:e}, by SVD {dist:e}"
             );
             if rows > mcols {
                 assert!(
                     bound > exact * (1.0 + 1e-3),
-                    "nothing left to bound: {bound:e}"
+                    "{case}: nothing left to bound: {bound:e}"
                 );
             }
             for j in 0..cols {
@@ -925,15 +952,14 @@ mod tests {
                     qr.reflectors + j - mcols + 1
                 };
                 for i in below.min(k)..k {
-                    assert_eq!(
-                        r[(i, j)],
-                        0.0,
-                        "({rows}, {t_max}): R below its diagonal at ({i}, {j})"
-                    );
+                    assert_eq!(r[(i, j)], 0.0, "{case}: R below its diagonal at ({i}, {j})");
                 }
             }
             let gram = (r.transpose() * &r - a.transpose() * &a).norm_max();
-            assert!(gram <= tol * scale * scale, "|RᵀR − AᵀA| = {gram:e}");
+            assert!(
+                gram <= tol * scale * scale,
+                "{case}: |RᵀR − AᵀA| = {gram:e}"
+            );
         }
     }
 

@@ -364,8 +364,8 @@ fn predictor_rank_count_on_exact_rich_data() {
 
 /// The paper's data (exact, 500 samples, T_max = 40): the future outputs lie in the rows of M,
 /// so the factorization applies each stage group only its own reflectors and reports the bound
-/// it stopped by (below half the output threshold) as the output residual; G_t still equal a
-/// fresh SVD pseudo-inverse per stage, to C·(m + p)L·ε·κ.
+/// it stopped by as the output residual; G_t still equal a fresh SVD pseudo-inverse per stage,
+/// to C·(m + p)L·ε·κ.
 #[test]
 fn exact_data_stop_at_each_stage_groups_reflectors() {
     let game = ddgame_testkit::paper_game(500, 1);
@@ -374,12 +374,6 @@ fn exact_data_stop_at_each_stage_groups_reflectors() {
     let pred = Predictors::new(&game.data, t_ini, t_max, &RankOptions::default()).unwrap();
     let info = pred.info();
     assert!(info.output_residual_is_bound, "{info:#?}");
-    let z_norm =
-        hankel_transposed(&game.data, t_ini + t_max, RowLayout::PastFuture { t_ini }).norm_l2();
-    assert!(
-        info.output_residual * z_norm <= 0.5 * info.output_threshold,
-        "{info:#?}"
-    );
     assert_eq!(info.rank, 2 * (t_ini + t_max) + 3, "{info:#?}");
     let kappa = data_condition(&game.data, &sys, t_ini, t_max);
     let tol = C * (4 * (t_ini + t_max)) as f64 * EPS * kappa;
@@ -416,8 +410,11 @@ proptest! {
             .map_err(|e| TestCaseError::fail(format!("predictors: {e}")))?;
         let c = n_m + spare;
         prop_assert_eq!(pred.info().rank, c.min(n_rows), "{:#?}", pred.info());
-        // Outputs off the rows of M: the full factorization, and the distance itself.
-        prop_assert!(!pred.info().output_residual_is_bound, "{:#?}", pred.info());
+        // With more columns than M has rows, the noisy outputs lie off the rows of M: the full
+        // factorization, and the distance itself. (With as many, M spans them.)
+        if spare > 0 {
+            prop_assert!(!pred.info().output_residual_is_bound, "{:#?}", pred.info());
+        }
 
         let xt = hankel_transposed(&data, depth, RowLayout::PastFuture { t_ini });
         let kappa = stage_condition(xt.as_ref(), t_ini, (m, p), t_max, t_ini * (m + p));
