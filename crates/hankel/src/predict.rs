@@ -462,7 +462,8 @@ struct CausalQr {
     reflectors: usize,
     /// Columns of M.
     mcols: usize,
-    /// Per stage group, its output columns and the reflectors applied to them so far.
+    /// Per stage group, its output columns and the reflectors its predictors read (applied
+    /// to them by `new`; all of them once `completed`).
     groups: Vec<(std::ops::Range<usize>, usize)>,
     par: Par,
     /// Whether Qᵀ reached every output column in full and the rows below M's were factored.
@@ -512,7 +513,7 @@ impl CausalQr {
                 )
             })
             .collect();
-        let mut qr = CausalQr {
+        let qr = CausalQr {
             factor,
             reflectors,
             mcols,
@@ -520,18 +521,17 @@ impl CausalQr {
             par,
             completed: false,
         };
-        qr.apply_to_outputs(xt, |_| 0, |applied| applied);
+        qr.apply_to_outputs(xt, |reads| 0..reads);
         qr
     }
 
-    /// Applies reflectors from(g)..to(g) to the outputs of each group g (both given the
-    /// reflectors applied so far), block by block of faer's factor. Allocates one scratch of
-    /// block size × group width per group.
+    /// Applies the reflectors `range(reads)` to the outputs of each group (`reads`: the
+    /// reflectors its predictors read), block by block of faer's factor. Allocates one scratch
+    /// of block size × group width per group.
     fn apply_to_outputs(
-        &mut self,
+        &self,
         xt: MatMut<'_, f64>,
-        from: impl Fn(usize) -> usize + Sync,
-        to: impl Fn(usize) -> usize + Sync,
+        range: impl Fn(usize) -> std::ops::Range<usize> + Sync,
     ) {
         use rayon::prelude::*;
         let rows = xt.nrows();
@@ -544,30 +544,31 @@ impl CausalQr {
             targets.push(target);
             outputs = rest;
         }
-        let apply = |((cols, applied), target): (
-            &mut (std::ops::Range<usize>, usize),
+        let apply = |((cols, reads), target): (
+            &(std::ops::Range<usize>, usize),
             MatMut<'_, f64>,
         )| {
-            let (lo, hi) = (from(*applied), to(*applied));
             let mut mem = MemBuffer::new(
                 faer::linalg::householder::apply_block_householder_transpose_on_the_left_in_place_scratch::<
                     f64,
                 >(rows, bs, cols.len()),
             );
-            apply_reflectors(m_part, factor, lo..hi, target, par, MemStack::new(&mut mem));
-            *applied = hi;
+            apply_reflectors(
+                m_part,
+                factor,
+                range(*reads),
+                target,
+                par,
+                MemStack::new(&mut mem),
+            );
         };
         // The groups are independent: side by side on the rayon pool unless faer is asked to
         // run on one thread, the costliest (the deepest stages, with the most reflectors) handed
         // out first.
         if matches!(faer::get_global_parallelism(), Par::Seq) {
-            self.groups.iter_mut().zip(targets).rev().for_each(apply);
+            self.groups.iter().zip(targets).rev().for_each(apply);
         } else {
-            self.groups
-                .par_iter_mut()
-                .zip(targets)
-                .rev()
-                .for_each(apply);
+            self.groups.par_iter().zip(targets).rev().for_each(apply);
         }
     }
 
@@ -577,7 +578,7 @@ impl CausalQr {
     fn unexplained(&self, xt: MatRef<'_, f64>) -> f64 {
         self.groups
             .iter()
-            .map(|(cols, applied)| xt.get(*applied.., cols.clone()).squared_norm_l2())
+            .map(|(cols, reads)| xt.get(*reads.., cols.clone()).squared_norm_l2())
             .sum::<f64>()
             .sqrt()
     }
@@ -585,7 +586,7 @@ impl CausalQr {
     /// The rest of Qᵀ on every output column, then the QR of the rows below M's coordinates.
     fn complete(&mut self, mut xt: MatMut<'_, f64>) {
         let reflectors = self.reflectors;
-        self.apply_to_outputs(xt.rb_mut(), |applied| applied, |_| reflectors);
+        self.apply_to_outputs(xt.rb_mut(), |reads| reads..reflectors);
         let mcols = self.mcols;
         qr_r(xt.get_mut(reflectors.., mcols..), self.par);
         self.completed = true;
@@ -602,12 +603,12 @@ impl CausalQr {
         for j in 0..self.mcols.min(k) {
             xt.rb_mut().get_mut(j + 1..k, j).fill(0.0);
         }
-        for (cols, applied) in &self.groups {
+        for (cols, reads) in &self.groups {
             for j in cols.clone() {
                 let below = if self.completed {
                     self.reflectors + j - self.mcols + 1
                 } else {
-                    *applied
+                    *reads
                 };
                 xt.rb_mut().get_mut(below.min(k)..k, j).fill(0.0);
             }
