@@ -4,7 +4,7 @@
 //! again, decode from that encoding, and give the same bytes and the same JSON.
 #![no_main]
 
-use ddgame_cli::commands::{check::CheckDoc, report::ReportDoc, solve::SolveDoc, sweep::SweepDoc};
+use ddgame_engine::{CheckDoc, ReportDoc, SolveDoc, SweepDoc};
 use ddgame_cli::output as show;
 use libfuzzer_sys::fuzz_target;
 use serde::de::DeserializeOwned;

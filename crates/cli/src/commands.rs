@@ -5,7 +5,6 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Parser, Subcommand};
 use ddgame_game::problem::ProblemFile;
 use ddgame_game::Game;
-use ddgame_hankel::{RankOptions, Tolerance};
 use serde::Serialize;
 
 use crate::error::{CliError, ErrorFormat};
@@ -123,113 +122,9 @@ impl OutputArgs {
     }
 }
 
-/// How the data are judged.
-#[derive(Args, Debug, Clone)]
-pub struct DataArgs {
-    /// Relative rank tolerance: σ counts as zero when σ ≤ TOL·σ_1 (default max(rows, cols)·ε).
-    #[arg(
-        long,
-        value_name = "TOL",
-        conflicts_with = "rank_abs_tol",
-        allow_negative_numbers = true
-    )]
-    pub rank_tol: Option<f64>,
-    /// Absolute rank tolerance: σ counts as zero when σ ≤ TOL.
-    #[arg(long, value_name = "TOL", allow_negative_numbers = true)]
-    pub rank_abs_tol: Option<f64>,
-    /// Largest relative residual of col(u_ini, y_ini) off the behavior of the data.
-    #[arg(
-        long,
-        value_name = "TOL",
-        default_value_t = 1e-6,
-        allow_negative_numbers = true
-    )]
-    pub initial_tol: f64,
-    /// Project inconsistent initial data onto the behavior instead of refusing them.
-    #[arg(long)]
-    pub project_initial: bool,
-    /// Memory budget for one data matrix, in f64 elements.
-    #[arg(long, value_name = "N", default_value_t = 1 << 28)]
-    pub max_elements: usize,
-}
-
-impl DataArgs {
-    /// The rank options these arguments ask for, validated.
-    pub fn rank_options(&self) -> Result<RankOptions, CliError> {
-        let tol = match (self.rank_tol, self.rank_abs_tol) {
-            (Some(r), _) => {
-                non_negative("--rank-tol", r)?;
-                Tolerance::Relative(r)
-            }
-            (None, Some(a)) => {
-                non_negative("--rank-abs-tol", a)?;
-                Tolerance::Absolute(a)
-            }
-            (None, None) => Tolerance::Default,
-        };
-        if !(self.initial_tol.is_finite() && self.initial_tol >= 0.0) {
-            return Err(CliError::input(format!(
-                "--initial-tol {}: must be a finite number ≥ 0",
-                self.initial_tol
-            )));
-        }
-        if self.max_elements == 0 {
-            return Err(CliError::input("--max-elements: must be at least 1"));
-        }
-        Ok(RankOptions {
-            tol,
-            max_elements: self.max_elements,
-            max_depth: None,
-        })
-    }
-}
-
-/// Checks that argument `name` is a finite number ≥ 0.
-pub fn non_negative(name: &str, v: f64) -> Result<(), CliError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(CliError::input(format!(
-            "{name} {v}: must be a finite number ≥ 0"
-        )))
-    }
-}
-
-/// Checks that argument `name` is a finite number > 0.
-pub fn positive(name: &str, v: f64) -> Result<(), CliError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(CliError::input(format!(
-            "{name} {v}: must be a finite number > 0"
-        )))
-    }
-}
-
 /// Reads and validates a problem file.
 pub fn load(path: &Path) -> Result<Game, CliError> {
     Ok(ProblemFile::load(path)?)
-}
-
-/// The initial window as used by the solvers: as given when consistent, projected when asked,
-/// an error otherwise. Returns the window and the residual.
-pub fn initial_window(
-    game: &Game,
-    pred: &ddgame_hankel::Predictors,
-    data: &DataArgs,
-) -> Result<(faer::Col<f64>, f64), CliError> {
-    let z = game.initial.stacked();
-    let check = pred.check_initial(z.as_ref(), data.initial_tol);
-    if check.consistent {
-        Ok((z, check.residual))
-    } else if data.project_initial {
-        Ok((pred.project(z.as_ref()), check.residual))
-    } else {
-        Err(CliError::input(format!(
-            "initial: col(u_ini, y_ini) lies off the behavior of the offline data (relative residual {:.3e} > --initial-tol {:.1e}); check the initial data, or pass --project-initial to project them",
-            check.residual, check.tolerance
-        )))
-    }
 }
 
 /// Decodes a bincode payload of the given result kind into JSON.
@@ -241,39 +136,13 @@ pub fn decode_any(kind: &str, payload: &[u8]) -> Result<serde_json::Value, CliEr
         serde_json::to_value(v).map_err(|e| CliError::input(format!("cannot convert to JSON: {e}")))
     }
     match kind {
-        "check" => as_json::<check::CheckDoc>(payload),
-        "solve" => as_json::<solve::SolveDoc>(payload),
+        "check" => as_json::<ddgame_engine::CheckDoc>(payload),
+        "solve" => as_json::<ddgame_engine::SolveDoc>(payload),
         "known" => as_json::<ddgame_oracle::KnownFinite>(payload),
         "known-infinite" => as_json::<ddgame_oracle::KnownInfinite>(payload),
-        "sweep" => as_json::<sweep::SweepDoc>(payload),
+        "sweep" => as_json::<ddgame_engine::SweepDoc>(payload),
         "play" => as_json::<ddgame_horizon::Play>(payload),
-        "report" => as_json::<report::ReportDoc>(payload),
+        "report" => as_json::<ddgame_engine::ReportDoc>(payload),
         other => Err(CliError::input(format!("unknown result kind {other:?}"))),
     }
-}
-
-/// An error of the data layer about a horizon, prefixed with the argument that asked for it.
-pub fn horizon_arg(arg: &str, e: ddgame_hankel::HankelError) -> CliError {
-    let e = CliError::from(e);
-    CliError {
-        kind: e.kind,
-        message: format!("{arg}: {}", e.message),
-    }
-}
-
-/// Refuses a solver larger than the memory budget before it is allocated.
-pub fn admit_solver(
-    dims: &ddgame_backward::Dims,
-    workers: usize,
-    data: &DataArgs,
-) -> Result<(), CliError> {
-    let settings = ddgame_backward::SolverSettings::default();
-    let asked = dims.elements(&settings).saturating_mul(workers as u128);
-    if asked > data.max_elements as u128 {
-        return Err(CliError::input(format!(
-            "horizon {}: Algorithm 1 would hold {asked} f64 elements ({} solver(s)), more than --max-elements {} allows",
-            dims.t_max, workers, data.max_elements
-        )));
-    }
-    Ok(())
 }

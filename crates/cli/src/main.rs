@@ -15,11 +15,11 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    let (format, quiet) = (cli.error_format(), cli.quiet);
+    let format = cli.error_format();
     match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            e.report(format, quiet);
+            ddgame_cli::error::report(&e, format);
             ExitCode::from(e.exit_code())
         }
     }

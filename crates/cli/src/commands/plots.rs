@@ -38,7 +38,7 @@ pub fn singular_values(
 pub fn sweep_figures(
     dir: &Path,
     game: &ddgame_game::Game,
-    doc: &crate::commands::sweep::SweepDoc,
+    doc: &ddgame_engine::SweepDoc,
 ) -> Result<Vec<std::path::PathBuf>, CliError> {
     std::fs::create_dir_all(dir)
         .map_err(|e| CliError::input(format!("--plot {}: {e}", dir.display())))?;

@@ -4,11 +4,9 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use serde::{Deserialize, Serialize};
+use ddgame_engine::{report, ReportDoc, ReportOptions};
 
-use super::check::{self, CheckDoc};
-use super::sweep::{self, SweepDoc, SweepSettings};
-use super::{load, DataArgs};
+use super::load;
 use crate::error::CliError;
 
 #[derive(Args, Debug)]
@@ -16,42 +14,25 @@ use crate::error::CliError;
 pub struct ReportArgs {
     /// The problem file.
     pub file: PathBuf,
-    /// Largest horizon swept (at most t_limit).
-    #[arg(long, default_value_t = 50)]
-    pub t_max: usize,
+    #[command(flatten)]
+    /// What the report computes.
+    pub opts: ReportOptions,
     /// Folder for report.json and the figures (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out_dir: PathBuf,
-    #[command(flatten)]
-    /// How the sweep runs.
-    pub settings: SweepSettings,
-    #[command(flatten)]
-    /// How the data are judged.
-    pub data: DataArgs,
-}
-
-/// report.json: the check and the sweep together.
-#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
-pub struct ReportDoc {
-    /// What `check` prints.
-    pub check: CheckDoc,
-    /// What `sweep` prints.
-    pub sweep: SweepDoc,
 }
 
 /// Runs `report`.
 pub fn run(a: ReportArgs, quiet: bool) -> Result<(), CliError> {
     let game = load(&a.file)?;
-    let (check_doc, rank) = check::compute(&game, &a.data, None)?;
-    let sweep_doc = sweep::compute(&game, a.t_max, &a.settings, &a.data, quiet)?;
+    let (doc, rank) =
+        super::sweep::with_progress(a.opts.settings.method, a.opts.t_max, quiet, |progress| {
+            report(&game, &a.opts, progress)
+        })?;
     std::fs::create_dir_all(&a.out_dir)
         .map_err(|e| CliError::input(format!("--out-dir {}: {e}", a.out_dir.display())))?;
-    let mut written = super::plots::sweep_figures(&a.out_dir, &game, &sweep_doc)?;
+    let mut written = super::plots::sweep_figures(&a.out_dir, &game, &doc.sweep)?;
     written.extend(super::plots::singular_values(&a.out_dir, &rank)?);
-    let doc = ReportDoc {
-        check: check_doc,
-        sweep: sweep_doc,
-    };
     let json = a.out_dir.join("report.json");
     crate::output::emit("report", &doc, Some(&json), crate::output::Format::Json)?;
     written.insert(0, json);

@@ -1,0 +1,158 @@
+//! The options every data-driven command shares, and the checks of single values.
+
+use ddgame_game::Game;
+use ddgame_hankel::{Predictors, RankOptions, Tolerance};
+use faer::Col;
+use serde::{Deserialize, Serialize};
+
+use crate::Error;
+
+/// Default `initial_tol`: the largest relative residual of col(u_ini, y_ini) off the behavior.
+pub const DEFAULT_INITIAL_TOL: f64 = 1e-6;
+/// Default `max_elements`: the memory budget of one data matrix, in f64 elements (2 GiB).
+pub const DEFAULT_MAX_ELEMENTS: usize = 1 << 28;
+
+/// How the data are judged: shared by `check`, `solve`, `sweep`, `play` and `report`.
+/// The field names are the command line's flags (`rank_tol` is `--rank-tol`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default)]
+pub struct DataOptions {
+    /// Relative rank tolerance: σ counts as zero when σ ≤ TOL·σ_1 (default max(rows, cols)·ε).
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            value_name = "TOL",
+            conflicts_with = "rank_abs_tol",
+            allow_negative_numbers = true
+        )
+    )]
+    pub rank_tol: Option<f64>,
+    /// Absolute rank tolerance: σ counts as zero when σ ≤ TOL.
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "TOL", allow_negative_numbers = true)
+    )]
+    pub rank_abs_tol: Option<f64>,
+    /// Largest relative residual of col(u_ini, y_ini) off the behavior of the data.
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "TOL", default_value_t = DEFAULT_INITIAL_TOL, allow_negative_numbers = true)
+    )]
+    pub initial_tol: f64,
+    /// Project inconsistent initial data onto the behavior instead of refusing them.
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub project_initial: bool,
+    /// Memory budget for one data matrix, in f64 elements.
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, value_name = "N", default_value_t = DEFAULT_MAX_ELEMENTS)
+    )]
+    pub max_elements: usize,
+}
+
+impl Default for DataOptions {
+    fn default() -> Self {
+        DataOptions {
+            rank_tol: None,
+            rank_abs_tol: None,
+            initial_tol: DEFAULT_INITIAL_TOL,
+            project_initial: false,
+            max_elements: DEFAULT_MAX_ELEMENTS,
+        }
+    }
+}
+
+impl DataOptions {
+    /// The rank options these options ask for, validated.
+    pub fn rank_options(&self) -> Result<RankOptions, Error> {
+        let tol = match (self.rank_tol, self.rank_abs_tol) {
+            (Some(_), Some(_)) => {
+                return Err(Error::input(
+                    "--rank-tol and --rank-abs-tol: give one of the two, not both",
+                ))
+            }
+            (Some(r), None) => {
+                non_negative("--rank-tol", r)?;
+                Tolerance::Relative(r)
+            }
+            (None, Some(a)) => {
+                non_negative("--rank-abs-tol", a)?;
+                Tolerance::Absolute(a)
+            }
+            (None, None) => Tolerance::Default,
+        };
+        non_negative("--initial-tol", self.initial_tol)?;
+        if self.max_elements == 0 {
+            return Err(Error::input("--max-elements: must be at least 1"));
+        }
+        Ok(RankOptions {
+            tol,
+            max_elements: self.max_elements,
+            max_depth: None,
+        })
+    }
+
+    /// The initial window as the solvers use it: as given when consistent, projected when
+    /// asked, an error otherwise. Returns the window and its relative residual.
+    pub fn initial_window(&self, game: &Game, pred: &Predictors) -> Result<(Col<f64>, f64), Error> {
+        let z = game.initial.stacked();
+        let check = pred.check_initial(z.as_ref(), self.initial_tol);
+        if check.consistent {
+            Ok((z, check.residual))
+        } else if self.project_initial {
+            Ok((pred.project(z.as_ref()), check.residual))
+        } else {
+            Err(Error::input(format!(
+                "initial: col(u_ini, y_ini) lies off the behavior of the offline data (relative residual {:.3e} > --initial-tol {:.1e}); check the initial data, or pass --project-initial to project them",
+                check.residual, check.tolerance
+            )))
+        }
+    }
+
+    /// Refuses a solver larger than the memory budget before it is allocated.
+    pub fn admit_solver(&self, dims: &ddgame_backward::Dims, workers: usize) -> Result<(), Error> {
+        let settings = ddgame_backward::SolverSettings::default();
+        let asked = dims.elements(&settings).saturating_mul(workers as u128);
+        if asked > self.max_elements as u128 {
+            return Err(Error::input(format!(
+                "horizon {}: Algorithm 1 would hold {asked} f64 elements ({} solver(s)), more than --max-elements {} allows",
+                dims.t_max, workers, self.max_elements
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Checks that option `name` is a finite number ≥ 0.
+pub fn non_negative(name: &str, v: f64) -> Result<(), Error> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::input(format!(
+            "{name} {v}: must be a finite number ≥ 0"
+        )))
+    }
+}
+
+/// Checks that option `name` is a finite number > 0.
+pub fn positive(name: &str, v: f64) -> Result<(), Error> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::input(format!(
+            "{name} {v}: must be a finite number > 0"
+        )))
+    }
+}
+
+/// The solver sizes of `game` for horizons up to `t_max`.
+pub fn dims(game: &Game, t_max: usize) -> ddgame_backward::Dims {
+    ddgame_backward::Dims {
+        inputs: game.players.iter().map(|p| p.inputs).collect(),
+        outputs: game.p(),
+        t_ini: game.t_ini,
+        t_max,
+    }
+}

@@ -1,0 +1,85 @@
+//! `play`: receding-horizon play with one horizon per player (Theorem 4).
+
+use ddgame_game::Game;
+use ddgame_hankel::predictors_for_horizon;
+use ddgame_horizon::{play as run_play, Play};
+use serde::{Deserialize, Serialize};
+
+use crate::options::positive;
+use crate::solve::DEFAULT_MAX_CONDITION;
+use crate::{DataOptions, Error};
+
+/// Options of `play`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default)]
+pub struct PlayOptions {
+    /// T_1,…,T_N: each player's horizon.
+    #[cfg_attr(feature = "clap", arg(long, value_delimiter = ',', required = true))]
+    pub horizons: Vec<usize>,
+    /// M, the number of steps played.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 1000))]
+    pub steps: usize,
+    /// Largest M accepted (the trajectory is printed in full).
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 1_000_000))]
+    pub max_steps: usize,
+    /// H̄ counts as singular above this condition number κ₁.
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = DEFAULT_MAX_CONDITION, allow_negative_numbers = true)
+    )]
+    pub max_condition: f64,
+    /// How the data are judged.
+    #[cfg_attr(feature = "clap", command(flatten))]
+    #[serde(flatten)]
+    pub data: DataOptions,
+}
+
+impl Default for PlayOptions {
+    fn default() -> Self {
+        PlayOptions {
+            horizons: Vec::new(),
+            steps: 1000,
+            max_steps: 1_000_000,
+            max_condition: DEFAULT_MAX_CONDITION,
+            data: DataOptions::default(),
+        }
+    }
+}
+
+/// `opts.steps` steps of receding-horizon play from the game's initial window.
+pub fn play(game: &Game, opts: &PlayOptions) -> Result<Play, Error> {
+    if opts.horizons.len() != game.n_players() {
+        return Err(Error::input(format!(
+            "--horizons: {} given, one per player ({}) needed",
+            opts.horizons.len(),
+            game.n_players()
+        )));
+    }
+    if opts.steps == 0 || opts.steps > opts.max_steps {
+        return Err(Error::input(format!(
+            "--steps {}: must be between 1 and --max-steps {}",
+            opts.steps, opts.max_steps
+        )));
+    }
+    positive("--max-condition", opts.max_condition)?;
+    let t_max = opts.horizons.iter().copied().max().unwrap_or(0);
+    if opts.horizons.contains(&0) {
+        return Err(Error::input("--horizons: every horizon must be at least 1"));
+    }
+    let rank_opts = opts.data.rank_options()?;
+    let (pred, _) =
+        predictors_for_horizon(&game.data, game.t_ini, t_max, &rank_opts).map_err(|e| {
+            let listed: Vec<String> = opts.horizons.iter().map(|t| t.to_string()).collect();
+            Error::from(e).prefixed(&format!("--horizons {}", listed.join(",")))
+        })?;
+    let (z0, _) = opts.data.initial_window(game, &pred)?;
+    Ok(run_play(
+        &pred,
+        game.costs(),
+        z0.as_ref(),
+        &opts.horizons,
+        opts.steps,
+        opts.max_condition,
+    )?)
+}

@@ -1,0 +1,91 @@
+//! `solve`: Algorithm 1 for one horizon.
+
+use ddgame_backward::{PlayerValue, Solver, SolverSettings, StageGains};
+use ddgame_game::Game;
+use ddgame_hankel::predictors_for_horizon;
+use serde::{Deserialize, Serialize};
+
+use crate::options::{dims, positive};
+use crate::{DataOptions, Error};
+
+/// Default condition-number limit of the stage matrices H̃_t (and H̄): at most 12 of the 16
+/// digits are lost in the gains.
+pub const DEFAULT_MAX_CONDITION: f64 = 1e12;
+
+/// Options of `solve`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default)]
+pub struct SolveOptions {
+    /// T, the number of stages.
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub horizon: usize,
+    /// H̃_t counts as singular above this condition number κ₁.
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = DEFAULT_MAX_CONDITION, allow_negative_numbers = true)
+    )]
+    pub max_condition: f64,
+    /// Also print P^i_1, S^i_1, w^i_1.
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub with_value: bool,
+    /// How the data are judged.
+    #[cfg_attr(feature = "clap", command(flatten))]
+    #[serde(flatten)]
+    pub data: DataOptions,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions {
+            horizon: 0,
+            max_condition: DEFAULT_MAX_CONDITION,
+            with_value: false,
+            data: DataOptions::default(),
+        }
+    }
+}
+
+/// The `solve` document.
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct SolveDoc {
+    /// T.
+    pub horizon: usize,
+    /// K_t, L_t for t = 1..T.
+    pub stages: Vec<StageGains>,
+    /// J^{i*} per player at the initial data.
+    pub cost: Vec<f64>,
+    /// The largest κ₁(H̃_t) met.
+    pub max_condition: f64,
+    /// Its relative distance from the behavior.
+    pub initial_residual: f64,
+    /// P^i_1, S^i_1, w^i_1 with `with_value` (null otherwise; kept so bincode stays positional).
+    pub value: Option<Vec<PlayerValue>>,
+}
+
+/// Algorithm 1 for `opts.horizon` stages at the game's initial window.
+pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
+    positive("--max-condition", opts.max_condition)?;
+    let rank_opts = opts.data.rank_options()?;
+    let horizon = opts.horizon;
+    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, horizon, &rank_opts)
+        .map_err(|e| Error::from(e).prefixed(&format!("--horizon {horizon}")))?;
+    let (z0, residual) = opts.data.initial_window(game, &pred)?;
+    let dims = dims(game, horizon);
+    opts.data.admit_solver(&dims, 1)?;
+    let settings = SolverSettings {
+        max_condition: opts.max_condition,
+        ..Default::default()
+    };
+    let mut solver = Solver::new(dims, settings);
+    solver.solve(&pred, game.costs(), horizon)?;
+    let eq = solver.equilibrium(z0.as_ref());
+    Ok(SolveDoc {
+        horizon: eq.horizon,
+        stages: eq.stages,
+        cost: eq.cost,
+        max_condition: eq.max_condition,
+        initial_residual: residual,
+        value: opts.with_value.then_some(eq.value),
+    })
+}

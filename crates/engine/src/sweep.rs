@@ -1,0 +1,178 @@
+//! `sweep`: Algorithm 2 over T = 1..t_max.
+
+use ddgame_game::Game;
+use ddgame_hankel::predictors_for_horizon;
+use ddgame_horizon::{sweep as run_sweep, HorizonResult, Method, SweepOptions as HorizonSweep};
+use ddgame_oracle::{infinite_horizon, Dynamics, InfiniteOptions};
+use serde::{Deserialize, Serialize};
+
+use crate::options::{dims, positive};
+use crate::solve::DEFAULT_MAX_CONDITION;
+use crate::{DataOptions, Error};
+
+/// How K_1(T), L_1(T) are computed (`--method`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum SweepMethod {
+    /// The one-pass window recursion.
+    #[default]
+    Window,
+    /// Algorithm 1 per horizon.
+    Backward,
+}
+
+impl From<SweepMethod> for Method {
+    fn from(m: SweepMethod) -> Method {
+        match m {
+            SweepMethod::Window => Method::Window,
+            SweepMethod::Backward => Method::Backward,
+        }
+    }
+}
+
+/// How a sweep runs: shared by `sweep` and `report`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default)]
+pub struct SweepSettings {
+    /// How K_1(T), L_1(T) are computed: the one-pass window recursion or Algorithm 1 per horizon.
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "window"))]
+    pub method: SweepMethod,
+    /// ε of the convergence test max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ ≤ ε.
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = 0.01, allow_negative_numbers = true)
+    )]
+    pub tol: f64,
+    /// M, the closed-loop steps per horizon.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 1000))]
+    pub steps: usize,
+    /// Largest M accepted.
+    #[cfg_attr(feature = "clap", arg(long, default_value_t = 10_000_000))]
+    pub max_steps: usize,
+    /// H̃_t counts as singular above this condition number κ₁.
+    #[cfg_attr(
+        feature = "clap",
+        arg(long, default_value_t = DEFAULT_MAX_CONDITION, allow_negative_numbers = true)
+    )]
+    pub max_condition: f64,
+}
+
+impl Default for SweepSettings {
+    fn default() -> Self {
+        SweepSettings {
+            method: SweepMethod::Window,
+            tol: 0.01,
+            steps: 1000,
+            max_steps: 10_000_000,
+            max_condition: DEFAULT_MAX_CONDITION,
+        }
+    }
+}
+
+/// Options of `sweep`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::Args))]
+#[serde(default)]
+pub struct SweepOptions {
+    /// Largest horizon swept (at most t_limit).
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub t_max: usize,
+    /// How the sweep runs.
+    #[cfg_attr(feature = "clap", command(flatten))]
+    #[serde(flatten)]
+    pub settings: SweepSettings,
+    /// How the data are judged.
+    #[cfg_attr(feature = "clap", command(flatten))]
+    #[serde(flatten)]
+    pub data: DataOptions,
+}
+
+/// The `sweep` document (interface.md names first).
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+pub struct SweepDoc {
+    /// T = 1..t-max.
+    pub horizons: Vec<HorizonResult>,
+    /// Algorithm 2's stop.
+    pub selected_horizon: Option<usize>,
+    /// The first T from which the change stays ≤ ε within the sweep.
+    pub settled_horizon: Option<usize>,
+    /// J^i(x1) of the infinite-horizon known game, when the file gives the system and x1.
+    pub known_cost: Option<Vec<f64>>,
+    /// How the gains were computed.
+    pub method: Method,
+    /// ε.
+    pub tol: f64,
+    /// M.
+    pub steps: usize,
+    /// The outcome in words.
+    pub message: String,
+    /// Its relative distance from the behavior.
+    pub initial_residual: f64,
+}
+
+/// Algorithm 2 for T = 1..`opts.t_max`. `progress` is called once per horizon solved by the
+/// backward method (the command line draws a bar with it).
+pub fn sweep(
+    game: &Game,
+    opts: &SweepOptions,
+    progress: Option<&(dyn Fn() + Sync)>,
+) -> Result<SweepDoc, Error> {
+    let (a, data, t_max) = (&opts.settings, &opts.data, opts.t_max);
+    positive("--tol", a.tol)?;
+    positive("--max-condition", a.max_condition)?;
+    if a.steps == 0 || a.steps > a.max_steps {
+        return Err(Error::input(format!(
+            "--steps {}: must be between 1 and --max-steps {}",
+            a.steps, a.max_steps
+        )));
+    }
+    let rank_opts = data.rank_options()?;
+    // The known game's cost needs none of the data: it runs beside the data layer, and its
+    // errors are still reported after the sweep's.
+    let (pred, known_cost) = rayon::join(
+        || predictors_for_horizon(&game.data, game.t_ini, t_max, &rank_opts),
+        || known_cost(game),
+    );
+    let (pred, _) = pred.map_err(|e| Error::from(e).prefixed(&format!("--t-max {t_max}")))?;
+    if a.method == SweepMethod::Backward {
+        data.admit_solver(&dims(game, t_max), rayon::current_num_threads())?;
+    }
+    let (z0, residual) = data.initial_window(game, &pred)?;
+    let hopts = HorizonSweep {
+        method: a.method.into(),
+        t_max,
+        tol: a.tol,
+        steps: a.steps,
+        max_condition: a.max_condition,
+    };
+    let s = run_sweep(&pred, game.costs(), z0.as_ref(), &hopts, progress)?;
+    let known_cost = known_cost?;
+    Ok(SweepDoc {
+        horizons: s.horizons,
+        selected_horizon: s.selected_horizon,
+        settled_horizon: s.settled_horizon,
+        known_cost,
+        method: s.method,
+        tol: s.tol,
+        steps: s.steps,
+        message: s.message,
+        initial_residual: residual,
+    })
+}
+
+/// J^i(x1) of the infinite-horizon known game, when the game gives the system and x1.
+pub fn known_cost(game: &Game) -> Result<Option<Vec<f64>>, Error> {
+    let Some(sys) = &game.system else {
+        return Ok(None);
+    };
+    let Some(x1) = &sys.x1 else { return Ok(None) };
+    let r = infinite_horizon(
+        Dynamics::from(sys),
+        game.costs(),
+        Some(x1.as_ref()),
+        InfiniteOptions::default(),
+    )?;
+    Ok(r.cost)
+}
