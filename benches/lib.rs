@@ -157,7 +157,7 @@ fn shaped_once(shape: Shape, seed: u64) -> Prepared {
     let u = uniform_inputs(seed.wrapping_mul(7919), len, m, 1.0);
     let x0 = Col::from_fn(n, |_| uniform(&mut r, -1.0, 1.0));
     let (y, _) = sys.simulate(x0.as_ref(), u.as_ref());
-    let data = vec![Trajectory { u, y }];
+    let data = vec![Trajectory::new(u, y)];
     let players: Vec<Player> = (0..shape.players)
         .map(|i| {
             let g = Mat::from_fn(p, p, |_, _| uniform(&mut r, -1.0, 1.0));

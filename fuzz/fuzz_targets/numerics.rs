@@ -178,7 +178,7 @@ fn trajectory(tc: &TrajectoryCase, sys: &System, m: usize, p: usize) -> Trajecto
         OutputsCase::Cyclic(e) => cyclic(len, p, e),
     };
     let s = f64::from(tc.scale % 31).exp2();
-    Trajectory { u: u * s, y: y * s }
+    Trajectory::new(u * s, y * s)
 }
 
 fn player(pc: &PlayerCase, sizes: &[usize], p: usize, i: usize) -> Player {

@@ -8,7 +8,7 @@ use std::sync::Once;
 use ddgame_game::problem::ProblemFile;
 use libfuzzer_sys::fuzz_target;
 
-fn all_finite(a: &faer::Mat<f64>) -> bool {
+fn all_finite(a: faer::MatRef<'_, f64>) -> bool {
     (0..a.ncols()).all(|j| (0..a.nrows()).all(|i| a[(i, j)].is_finite()))
 }
 
@@ -46,7 +46,7 @@ fuzz_target!(|data: &[u8]| {
             for w in &game.data {
                 assert!(!w.is_empty());
                 assert_eq!((w.u.ncols(), w.y.ncols()), (m, p));
-                assert!(all_finite(&w.u) && all_finite(&w.y));
+                assert!(all_finite(w.u.as_ref()) && all_finite(w.y.as_ref()));
             }
         }
         Err(e) => {

@@ -58,7 +58,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let game = Game::new(
         t_ini,
         players,
-        vec![Trajectory { u, y }],
+        vec![Trajectory::new(u, y)],
         InitialWindow { u: u_ini, y: y_ini },
         None, // the solver does not need the system
     )?;

@@ -55,7 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (n, m) = (system.n(), system.m());
     let u = uniform_inputs(1, 500, m, 5.0);
     let (y, _) = system.simulate(Col::zeros(n).as_ref(), u.as_ref());
-    let data = vec![Trajectory { u, y }];
+    let data = vec![Trajectory::new(u, y)];
 
     let (t_ini, horizon) = (2, 20);
     let u_ini = Mat::from_fn(t_ini, m, |k, j| [[-0.640, -4.741], [0.497, -0.647]][k][j]);

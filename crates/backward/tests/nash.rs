@@ -278,7 +278,7 @@ fn a_stage_problem_concave_in_the_own_input_is_refused() {
             scalar_player("1", q1, &[r11, r12]),
             scalar_player("2", q2, &[0.0, r22]),
         ],
-        vec![Trajectory { u, y }],
+        vec![Trajectory::new(u, y)],
         InitialWindow { u: u_ini, y: y_ini },
         Some(sys),
     )

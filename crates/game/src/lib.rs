@@ -19,12 +19,14 @@
 mod error;
 mod matrix;
 pub mod problem;
+mod signal;
 mod source;
 mod system;
 mod validate;
 
 pub use error::GameError;
 pub use matrix::{mat_from_rows, mat_to_rows, Rows};
+pub use signal::{Signal, SignalBuffer};
 pub use source::{read_csv, read_npy, DataFile};
 pub use system::{uniform_inputs, System};
 
@@ -86,12 +88,20 @@ pub struct Player {
 #[derive(Clone, Debug)]
 pub struct Trajectory {
     /// Inputs, one row per time step (m columns, players in order).
-    pub u: Mat<f64>,
+    pub u: Signal,
     /// Outputs, one row per time step (p columns).
-    pub y: Mat<f64>,
+    pub y: Signal,
 }
 
 impl Trajectory {
+    /// A trajectory of copies of `u` and `y`.
+    pub fn new(u: impl Into<Signal>, y: impl Into<Signal>) -> Trajectory {
+        Trajectory {
+            u: u.into(),
+            y: y.into(),
+        }
+    }
+
     /// Number of time steps.
     pub fn len(&self) -> usize {
         self.u.nrows()

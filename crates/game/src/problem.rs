@@ -336,7 +336,7 @@ fn trajectory(
             ),
         ));
     }
-    Ok(Trajectory { u, y })
+    Ok(Trajectory::new(u, y))
 }
 
 fn matrix_source(

@@ -217,10 +217,10 @@ mod tests {
     use super::*;
 
     fn traj(len: usize, m: usize, p: usize, base: f64) -> Trajectory {
-        Trajectory {
-            u: Mat::from_fn(len, m, |k, j| base + (k * 10 + j) as f64),
-            y: Mat::from_fn(len, p, |k, j| -(base + (k * 10 + j) as f64)),
-        }
+        Trajectory::new(
+            Mat::from_fn(len, m, |k, j| base + (k * 10 + j) as f64),
+            Mat::from_fn(len, p, |k, j| -(base + (k * 10 + j) as f64)),
+        )
     }
 
     #[test]

@@ -405,7 +405,7 @@ proptest! {
         // Not from `g`: the inputs of `simulate_data` are drawn from the stream seeded by
         // `seed` too, and noise that repeats the inputs would lie in their span.
         let noise = random_mat(&mut rng(!seed), data[0].y.nrows(), p, 1e-3);
-        data[0].y += noise;
+        data[0].y = (data[0].y.to_mat() + noise).into();
         let pred = Predictors::new(&data, t_ini, t_max, &RankOptions::default())
             .map_err(|e| TestCaseError::fail(format!("predictors: {e}")))?;
         let c = n_m + spare;

@@ -373,7 +373,7 @@ fn unexciting_data(
     };
     let x0 = random_col(&mut g, n, 1.0);
     let (y, _) = sys.simulate(x0.as_ref(), u.as_ref());
-    (sys, vec![Trajectory { u, y }])
+    (sys, vec![Trajectory::new(u, y)])
 }
 
 #[test]
@@ -438,7 +438,7 @@ fn order_is_read_off_a_column_limited_depth() {
         faer::Col::from_fn(2, |i| [0.3, -0.7][i]).as_ref(),
         u.as_ref(),
     );
-    let data = vec![Trajectory { u, y }];
+    let data = vec![Trajectory::new(u, y)];
     match RankReport::analyze(&data, 2, &RankOptions::default()) {
         Err(HankelError::NotEnoughData { .. } | HankelError::OrderUndetermined { .. }) => {}
         Ok(r) => panic!("order {} lag {} (true 2, 2) from 4 samples", r.order, r.lag),

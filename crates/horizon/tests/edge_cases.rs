@@ -125,11 +125,13 @@ fn player(i: usize, sizes: &[usize], p: usize, discount: f64) -> Player {
 fn add_output_noise(game: &mut Game, level: f64, seed: u64) {
     let mut rng = sysdata::rng(seed);
     for w in game.data.iter_mut() {
-        for j in 0..w.y.ncols() {
-            for i in 0..w.y.nrows() {
-                w.y[(i, j)] += sysdata::uniform(&mut rng, -level, level);
+        let mut y = w.y.to_mat();
+        for j in 0..y.ncols() {
+            for i in 0..y.nrows() {
+                y[(i, j)] += sysdata::uniform(&mut rng, -level, level);
             }
         }
+        w.y = y.into();
     }
 }
 
@@ -401,8 +403,8 @@ fn noisy_outputs_with_a_chosen_tolerance_solve_close_to_the_exact_game() {
 fn rescaled(a: f64, b: f64) -> Game {
     let mut g = paper_game(200, 1);
     for w in g.data.iter_mut() {
-        w.u *= Scale(a);
-        w.y *= Scale(b);
+        w.u = (w.u.to_mat() * Scale(a)).into();
+        w.y = (w.y.to_mat() * Scale(b)).into();
     }
     g.initial.u *= Scale(a);
     g.initial.y *= Scale(b);
@@ -793,7 +795,7 @@ fn one_long_run_of_an_unstable_system() {
     let sys = ddgame_testkit::random_system(&mut rng, 3, 2, 2, 1.4);
     let u = uniform_inputs(4, 60, 2, 1.0);
     let (y, _) = sys.simulate(Col::from_fn(3, |_| 0.5).as_ref(), u.as_ref());
-    let data = vec![Trajectory { u, y }];
+    let data = vec![Trajectory::new(u, y)];
     let r = RankReport::analyze(&data, lag(&sys), &RankOptions::default());
     match r {
         Ok(r) => {

@@ -65,7 +65,7 @@ pub fn paper_game(samples: usize, seed: u64) -> Game {
     Game::new(
         2,
         paper_players(),
-        vec![Trajectory { u, y }],
+        vec![Trajectory::new(u, y)],
         InitialWindow { u: u_ini, y: y_ini },
         Some(sys),
     )
@@ -193,7 +193,7 @@ pub fn random_game(shape: &GameShape) -> RandomGame {
             );
             let x0 = Col::from_fn(n, |_| rng.random_range(-1.0..1.0));
             let (y, _) = sys.simulate(x0.as_ref(), u.as_ref());
-            Trajectory { u, y }
+            Trajectory::new(u, y)
         })
         .collect();
     let n_players = shape.inputs.len();
@@ -439,7 +439,7 @@ pub mod sysdata {
                 let u = uniform_inputs(seed.wrapping_add(s as u64), len, sys.m(), range);
                 let x0 = random_col(rng, sys.n(), 1.0);
                 let (y, _) = sys.simulate(x0.as_ref(), u.as_ref());
-                Trajectory { u, y }
+                Trajectory::new(u, y)
             })
             .collect()
     }
