@@ -27,6 +27,16 @@ pub struct Dims {
 }
 
 impl Dims {
+    /// The sizes of `game` for horizons up to `t_max`.
+    pub fn for_game(game: &ddgame_game::Game, t_max: usize) -> Dims {
+        Dims {
+            inputs: game.players.iter().map(|p| p.inputs).collect(),
+            outputs: game.p(),
+            t_ini: game.t_ini,
+            t_max,
+        }
+    }
+
     /// m = Σ m_i.
     pub fn m(&self) -> usize {
         self.inputs.iter().sum()

@@ -42,13 +42,10 @@ static GLOBAL: Counting = Counting;
 fn setup(game: &Game, t_max: usize) -> (Predictors, Solver) {
     let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, t_max, &RankOptions::default())
         .expect("predictors");
-    let dims = Dims {
-        inputs: game.players.iter().map(|p| p.inputs).collect(),
-        outputs: game.p(),
-        t_ini: game.t_ini,
-        t_max,
-    };
-    (pred, Solver::new(dims, SolverSettings::default()))
+    (
+        pred,
+        Solver::new(Dims::for_game(game, t_max), SolverSettings::default()),
+    )
 }
 
 /// Allocations made by `solve` for each horizon in `horizons`, after one warm-up solve.

@@ -279,7 +279,7 @@ fn known_infinite() -> impl Strategy<Value = KnownInfinite> {
         (
             rows(m, n),
             nums(m),
-            prop::option::of(nums(2)),
+            prop::option::of(prop::collection::vec(prop::option::of(num()), 2)),
             prop::collection::vec(any::<bool>(), 2),
             any::<usize>(),
             num(),

@@ -36,9 +36,7 @@ mod sweep;
 pub use check::{check, CheckDoc, CheckOptions, ProbeDoc};
 pub use error::{Error, ErrorKind};
 pub use known::{known, KnownDoc, KnownOptions};
-pub use options::{
-    dims, non_negative, positive, DataOptions, DEFAULT_INITIAL_TOL, DEFAULT_MAX_ELEMENTS,
-};
+pub use options::{non_negative, positive, DataOptions, DEFAULT_INITIAL_TOL, DEFAULT_MAX_ELEMENTS};
 pub use play::{play, PlayOptions};
 pub use report::{report, ReportDoc, ReportOptions};
 pub use simulate::{simulate, SimulateOptions};

@@ -146,13 +146,3 @@ pub fn positive(name: &str, v: f64) -> Result<(), Error> {
         )))
     }
 }
-
-/// The solver sizes of `game` for horizons up to `t_max`.
-pub fn dims(game: &Game, t_max: usize) -> ddgame_backward::Dims {
-    ddgame_backward::Dims {
-        inputs: game.players.iter().map(|p| p.inputs).collect(),
-        outputs: game.p(),
-        t_ini: game.t_ini,
-        t_max,
-    }
-}

@@ -5,7 +5,7 @@ use ddgame_game::Game;
 use ddgame_hankel::predictors_for_horizon;
 use serde::{Deserialize, Serialize};
 
-use crate::options::{dims, positive};
+use crate::options::positive;
 use crate::{DataOptions, Error};
 
 /// Default condition-number limit of the stage matrices H̃_t (and H̄): at most 12 of the 16
@@ -71,7 +71,7 @@ pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
     let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, horizon, &rank_opts)
         .map_err(|e| Error::from(e).prefixed(&format!("--horizon {horizon}")))?;
     let (z0, residual) = opts.data.initial_window(game, &pred)?;
-    let dims = dims(game, horizon);
+    let dims = ddgame_backward::Dims::for_game(game, horizon);
     opts.data.admit_solver(&dims, 1)?;
     let settings = SolverSettings {
         max_condition: opts.max_condition,

@@ -6,7 +6,7 @@ use ddgame_horizon::{sweep as run_sweep, HorizonResult, Method, SweepOptions as 
 use ddgame_oracle::{infinite_horizon, Dynamics, InfiniteOptions};
 use serde::{Deserialize, Serialize};
 
-use crate::options::{dims, positive};
+use crate::options::positive;
 use crate::solve::DEFAULT_MAX_CONDITION;
 use crate::{DataOptions, Error};
 
@@ -98,8 +98,9 @@ pub struct SweepDoc {
     pub selected_horizon: Option<usize>,
     /// The first T from which the change stays ≤ ε within the sweep.
     pub settled_horizon: Option<usize>,
-    /// J^i(x1) of the infinite-horizon known game, when the file gives the system and x1.
-    pub known_cost: Option<Vec<f64>>,
+    /// J^i(x1) of the infinite-horizon known game, when the file gives the system and x1
+    /// (`null` for a player whose cost is unbounded).
+    pub known_cost: Option<Vec<Option<f64>>>,
     /// How the gains were computed.
     pub method: Method,
     /// ε.
@@ -137,7 +138,10 @@ pub fn sweep(
     );
     let (pred, _) = pred.map_err(|e| Error::from(e).prefixed(&format!("--t-max {t_max}")))?;
     if a.method == SweepMethod::Backward {
-        data.admit_solver(&dims(game, t_max), rayon::current_num_threads())?;
+        data.admit_solver(
+            &ddgame_backward::Dims::for_game(game, t_max),
+            rayon::current_num_threads(),
+        )?;
     }
     let (z0, residual) = data.initial_window(game, &pred)?;
     let hopts = HorizonSweep {
@@ -163,7 +167,7 @@ pub fn sweep(
 }
 
 /// J^i(x1) of the infinite-horizon known game, when the game gives the system and x1.
-pub fn known_cost(game: &Game) -> Result<Option<Vec<f64>>, Error> {
+pub fn known_cost(game: &Game) -> Result<Option<Vec<Option<f64>>>, Error> {
     let Some(sys) = &game.system else {
         return Ok(None);
     };

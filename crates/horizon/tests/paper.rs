@@ -73,7 +73,12 @@ fn sweep_reproduces_figures_1_and_2() {
         InfiniteOptions::default(),
     )
     .unwrap();
-    let known = known.cost.unwrap();
+    let known: Vec<f64> = known
+        .cost
+        .unwrap()
+        .into_iter()
+        .map(|c| c.expect("bounded"))
+        .collect();
     for (i, &known_i) in known.iter().enumerate() {
         let j = last.closed_loop_cost[i].unwrap();
         eprintln!("player {}: J̃(50) = {j:.6}, J(x1) = {:.6}", i + 1, known_i);

@@ -76,6 +76,7 @@ fn compare(
         b: window.e.as_ref(),
         c: window.g_z.as_ref(),
         d: window.g_u.as_ref(),
+        offsets: None,
     };
     let mut general = Recursion::new(sys, &inputs, MAX_CONDITION);
     let mut structured =

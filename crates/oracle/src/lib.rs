@@ -25,5 +25,5 @@ mod recursion;
 
 pub use recursion::{
     finite_horizon, infinite_horizon, Dynamics, InfiniteOptions, KnownFinite, KnownInfinite,
-    KnownStage, OracleError, Recursion,
+    KnownStage, Offsets, OracleError, Recursion,
 };

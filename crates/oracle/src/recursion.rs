@@ -60,7 +60,9 @@ pub enum OracleError {
     Dimensions(String),
 }
 
-/// Borrowed (A, B, C, D): the true system, or the window dynamics in `horizon`'s tests.
+/// Borrowed (A, B, C, D) and the constant terms of affine dynamics
+/// x_{t+1} = A x_t + B u_t + c_t, y_t = C x_t + D u_t + e_t: the true system, a model of it, or
+/// the window dynamics in `horizon`'s tests.
 #[derive(Clone, Copy, Debug)]
 pub struct Dynamics<'a> {
     /// A (n × n).
@@ -71,6 +73,47 @@ pub struct Dynamics<'a> {
     pub c: MatRef<'a, f64>,
     /// D (p × m).
     pub d: MatRef<'a, f64>,
+    /// c_t and e_t (known exogenous signals through their channels, or a constant); `None` for
+    /// linear dynamics.
+    pub offsets: Option<Offsets<'a>>,
+}
+
+/// The constant terms c_t (state) and e_t (output) of affine dynamics, as matrices with one
+/// column per stage t = 1, 2, … or a single column for every stage (as a [`Reference`]).
+///
+/// [`Reference`]: ddgame_game::Reference
+#[derive(Clone, Copy, Debug)]
+pub struct Offsets<'a> {
+    /// c_t, n × 1 or n × (stages).
+    pub state: MatRef<'a, f64>,
+    /// e_t, p × 1 or p × (stages).
+    pub output: MatRef<'a, f64>,
+}
+
+impl<'a> Offsets<'a> {
+    /// (c_t, e_t) at stage `t` (1-based); `None` when the offsets end before `t`.
+    pub fn at(&self, t: usize) -> Option<(ColRef<'a, f64>, ColRef<'a, f64>)> {
+        let col = |m: MatRef<'a, f64>| match m.ncols() {
+            1 => Some(m.col(0)),
+            k if t >= 1 && t <= k => Some(m.col(t - 1)),
+            _ => None,
+        };
+        Some((col(self.state)?, col(self.output)?))
+    }
+
+    /// Stages covered: `None` for constant offsets (one column each).
+    pub fn stages(&self) -> Option<usize> {
+        match (self.state.ncols(), self.output.ncols()) {
+            (1, 1) => None,
+            (a, b) => Some(if a == 1 {
+                b
+            } else if b == 1 {
+                a
+            } else {
+                a.min(b)
+            }),
+        }
+    }
 }
 
 impl<'a> From<&'a System> for Dynamics<'a> {
@@ -80,6 +123,7 @@ impl<'a> From<&'a System> for Dynamics<'a> {
             b: s.b.as_ref(),
             c: s.c.as_ref(),
             d: s.d.as_ref(),
+            offsets: None,
         }
     }
 }
@@ -121,6 +165,9 @@ pub struct Recursion {
     tmp_n: Col<f64>,
     tmp_m: Col<f64>,
     new_p: Mat<f64>,
+    /// c_t and e_t of the next step (zero for linear dynamics).
+    offset_state: Col<f64>,
+    offset_output: Col<f64>,
     steps: usize,
 }
 
@@ -162,6 +209,8 @@ impl Recursion {
             tmp_n: Col::zeros(n),
             tmp_m: Col::zeros(m),
             new_p: Mat::zeros(n, n),
+            offset_state: Col::zeros(n),
+            offset_output: Col::zeros(p),
             steps: 0,
         }
     }
@@ -176,7 +225,17 @@ impl Recursion {
         self.steps = 0;
     }
 
+    /// The constant terms c_t, e_t of the steps that follow (until set again).
+    pub fn set_offsets(&mut self, state: ColRef<'_, f64>, output: ColRef<'_, f64>) {
+        self.offset_state.copy_from(state);
+        self.offset_output.copy_from(output);
+    }
+
     /// One backward step with references `l^i = refs(i)`; returns κ₁(H̄).
+    ///
+    /// With constant terms (x_{t+1} = A x + B u + c_t, y_t = C x + D u + e_t,
+    /// [`Recursion::set_offsets`]) the output offset shifts every reference to l^i − e_t and
+    /// the state offset enters as s̄^i + P̄^i c_t in ḡ and as f = B L̄ + c_t below.
     pub fn step<'r>(
         &mut self,
         costs: Costs<'_>,
@@ -190,6 +249,7 @@ impl Recursion {
             b: ba.subcols(0, m),
             c: dc.subcols(m, n),
             d: dc.subcols(0, m),
+            offsets: None,
         };
         // Stacked first-order conditions: rows_i = D_iᵀ Q^i [D C] + δ_i B_iᵀ P̄^i [B A].
         for (i, pl) in costs.players.iter().enumerate() {
@@ -224,14 +284,21 @@ impl Recursion {
                 self.pba.as_ref(),
                 delta,
             );
-            // ḡ_i = D_iᵀ Q^i l − δ_i B_iᵀ s̄^i.
+            // ḡ_i = D_iᵀ Q^i (l − e_t) − δ_i B_iᵀ (s̄^i + P̄^i c_t).
+            product(
+                self.tmp_n.as_mat_mut(),
+                Accum::Replace,
+                self.pbar[i].as_ref(),
+                self.offset_state.as_mat(),
+                1.0,
+            );
             for r in 0..mi {
                 let mut acc = 0.0;
                 for k in 0..p {
-                    acc += self.qdc[(k, o + r)] * l[k];
+                    acc += self.qdc[(k, o + r)] * (l[k] - self.offset_output[k]);
                 }
                 for k in 0..n {
-                    acc -= delta * sys.b[(k, o + r)] * self.sbar[i][k];
+                    acc -= delta * sys.b[(k, o + r)] * (self.sbar[i][k] + self.tmp_n[k]);
                 }
                 self.gbar[o + r] = acc;
             }
@@ -281,7 +348,7 @@ impl Recursion {
             self.gbar.as_mat(),
             1.0,
         );
-        // A_cl = A + B K̄, C_cl = C + D K̄, f = B L̄.
+        // A_cl = A + B K̄, C_cl = C + D K̄, f = B L̄ + c_t.
         self.cl.copy_from(sys.a);
         product(self.cl.as_mut(), Accum::Add, sys.b, self.k.as_ref(), 1.0);
         self.ccl.copy_from(sys.c);
@@ -293,6 +360,9 @@ impl Recursion {
             self.l.as_mat(),
             1.0,
         );
+        for k in 0..n {
+            self.f[k] += self.offset_state[k];
+        }
         // The left factor of every player's P̄ update: [C_cl; K̄; A_cl].
         self.left.get_mut(..p, ..).copy_from(&self.ccl);
         self.left.get_mut(p..p + m, ..).copy_from(&self.k);
@@ -309,7 +379,7 @@ impl Recursion {
                 1.0,
             );
             for k in 0..p {
-                self.e[k] -= lref[k];
+                self.e[k] += self.offset_output[k] - lref[k];
             }
             // R^i K̄ and R^i L̄ (R^i block diagonal).
             let (mut rk, mut rest) = self.right.get_mut(p..p + m + n, ..).split_at_row_mut(m);
@@ -476,10 +546,10 @@ pub struct KnownInfinite {
     pub k: Rows,
     /// L̄ (m entries).
     pub l: Vec<f64>,
-    /// J^i(x_1), when x_1 is known and every cost is finite.
-    pub cost: Option<Vec<f64>>,
+    /// J^i(x_1) per player when x_1 is known; `null` for a player whose cost is unbounded.
+    pub cost: Option<Vec<Option<f64>>>,
     /// Players whose cost is unbounded: δ_i = 1 and a nonzero stage cost at the rest point
-    /// (a constant reference the closed loop cannot reach). `cost` is then `null`.
+    /// (a constant reference the closed loop cannot reach, or a mode no player can move).
     pub unbounded: Vec<bool>,
     /// Steps of the finite-horizon recursion until it settled.
     pub iterations: usize,
@@ -525,6 +595,33 @@ fn check(sys: Dynamics<'_>, costs: Costs<'_>) -> Result<(), OracleError> {
             costs.players[0].q.nrows()
         )));
     }
+    if let Some(off) = sys.offsets {
+        if off.state.nrows() != n
+            || off.output.nrows() != p
+            || off.state.ncols() == 0
+            || off.output.ncols() == 0
+        {
+            return Err(OracleError::Dimensions(format!(
+                "offsets (state {:?}, output {:?}) do not fit n = {n}, p = {p}",
+                off.state.shape(),
+                off.output.shape()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Sets the recursion's constant terms for stage `t` from `sys.offsets`.
+fn set_stage_offsets(rec: &mut Recursion, sys: Dynamics<'_>, t: usize) -> Result<(), OracleError> {
+    if let Some(off) = sys.offsets {
+        let (c, e) = off.at(t).ok_or_else(|| {
+            OracleError::Dimensions(format!(
+                "the offsets cover {} stages but stage {t} needs one",
+                off.stages().unwrap_or(1)
+            ))
+        })?;
+        rec.set_offsets(c, e);
+    }
     Ok(())
 }
 
@@ -548,6 +645,7 @@ pub fn finite_horizon(
     let mut rec = Recursion::new(sys, &inputs, max_condition);
     let mut stages = Vec::with_capacity(horizon);
     for t in (1..=horizon).rev() {
+        set_stage_offsets(&mut rec, sys, t)?;
         rec.step(costs, |i| {
             costs.players[i].reference.at(t).expect("checked")
         })
@@ -581,7 +679,18 @@ pub fn finite_horizon(
 }
 
 /// The infinite-horizon equilibrium associated with the limiting matrices: the finite-horizon
-/// recursion iterated until K̄, L̄, P̄, s̄, w̄ settle; costs at `x1` when given.
+/// recursion iterated until K̄, L̄ settle and so does the value; costs at `x1` when given.
+///
+/// What is checked at every step: each player's own block of H̄ is positive definite (the
+/// stage problem is strictly convex in the player's own input; Q^i itself may be indefinite)
+/// and κ₁(H̄) stays within `opts.max_condition`.
+///
+/// The value V^i = ½ xᵀP̄^i x + s̄^{iᵀ}x + w̄^i settles for δ_i < 1. For δ_i = 1 it may instead grow
+/// by a fixed amount each step: the stage cost at the closed loop's rest point is not zero (a
+/// constant reference the loop cannot reach, or a marginally stable mode the players cannot
+/// move, such as a constant kept as a state). Then what must settle is the increment of
+/// (P̄^i, s̄^i, w̄^i) per step, the gains are returned, and the player's cost is unbounded
+/// (`unbounded[i]`, `cost[i] = null`).
 pub fn infinite_horizon(
     sys: Dynamics<'_>,
     costs: Costs<'_>,
@@ -592,17 +701,26 @@ pub fn infinite_horizon(
     if let Some(i) = costs.varying_reference() {
         return Err(OracleError::VaryingReference(i));
     }
+    if sys.offsets.and_then(|o| o.stages()).is_some() {
+        return Err(OracleError::Dimensions(
+            "the infinite-horizon game needs constant offsets (exogenous signals held constant)"
+                .into(),
+        ));
+    }
     let inputs: Vec<usize> = costs.players.iter().map(|pl| pl.inputs).collect();
+    let n_players = inputs.len();
     let mut rec = Recursion::new(sys, &inputs, opts.max_condition);
+    set_stage_offsets(&mut rec, sys, 1)?;
     let refs = |i: usize| costs.players[i].reference.constant().expect("checked");
     rec.step(costs, refs)?;
-    let n_players = inputs.len();
+    let undiscounted: Vec<bool> = costs.players.iter().map(|pl| pl.discount >= 1.0).collect();
     let mut change = f64::INFINITY;
-    let mut dw_prev = vec![f64::NAN; n_players];
-    let mut dw = vec![0.0; n_players];
-    // The previous iterate, in buffers of its own: no allocation per iteration.
+    // The previous iterate and, for δ_i = 1, the previous increment, in buffers of their own:
+    // no allocation per iteration.
     let (mut k0, mut l0) = (rec.k().to_owned(), rec.l().to_owned());
     let (mut p0, mut s0, mut w0) = (rec.pbar.clone(), rec.sbar.clone(), rec.wbar.clone());
+    let (mut dp, mut ds, mut dw) = (rec.pbar.clone(), rec.sbar.clone(), rec.wbar.clone());
+    let mut first_increment = true;
     for it in 2..=opts.max_iter {
         k0.copy_from(rec.k());
         l0.copy_from(rec.l());
@@ -614,29 +732,46 @@ pub fn infinite_horizon(
         rec.step(costs, refs)?;
         change = rel(k0.as_ref(), rec.k()).max(rel(l0.as_mat(), rec.l().as_mat()));
         for i in 0..n_players {
-            change = change
-                .max(rel(p0[i].as_ref(), rec.pbar[i].as_ref()))
-                .max(rel(s0[i].as_mat(), rec.sbar[i].as_mat()));
-            dw[i] = rec.wbar[i] - w0[i];
-            // With δ_i < 1, w̄ converges; with δ_i = 1 it grows by the stage cost at the rest
-            // point each step, so it is that increment that must settle.
-            change = change.max(if costs.players[i].discount < 1.0 {
-                dw[i].abs() / rec.wbar[i].abs().max(1.0)
+            if !undiscounted[i] {
+                change = change
+                    .max(rel(p0[i].as_ref(), rec.pbar[i].as_ref()))
+                    .max(rel(s0[i].as_mat(), rec.sbar[i].as_mat()))
+                    .max((rec.wbar[i] - w0[i]).abs() / rec.wbar[i].abs().max(1.0));
+                continue;
+            }
+            // δ_i = 1: the increment of this step against the previous one.
+            let new_dp: Mat<f64> = &rec.pbar[i] - &p0[i];
+            let new_ds: Col<f64> = &rec.sbar[i] - &s0[i];
+            let new_dw = rec.wbar[i] - w0[i];
+            if first_increment {
+                change = f64::INFINITY;
             } else {
-                (dw[i] - dw_prev[i]).abs() / dw[i].abs().max(1.0)
-            });
+                change = change
+                    .max(rel(dp[i].as_ref(), new_dp.as_ref()))
+                    .max(rel(ds[i].as_mat(), new_ds.as_mat()))
+                    .max((new_dw - dw[i]).abs() / new_dw.abs().max(1.0));
+            }
+            dp[i].copy_from(&new_dp);
+            ds[i].copy_from(&new_ds);
+            dw[i] = new_dw;
         }
-        dw_prev.copy_from_slice(&dw);
+        first_increment = false;
         if change <= opts.tol {
+            // Unbounded: the value still moves by more than the tolerance per step.
             let unbounded: Vec<bool> = (0..n_players)
                 .map(|i| {
-                    costs.players[i].discount >= 1.0
-                        && dw_prev[i].abs() > opts.tol * rec.wbar[i].abs().max(1.0)
+                    let scale = |x: f64| opts.tol * x.max(1.0);
+                    undiscounted[i]
+                        && (dw[i].abs() > scale(rec.wbar[i].abs())
+                            || dp[i].norm_max() > scale(rec.pbar[i].norm_max())
+                            || ds[i].norm_max() > scale(rec.sbar[i].norm_max()))
                 })
                 .collect();
-            let cost = x1
-                .filter(|_| !unbounded.iter().any(|&u| u))
-                .map(|x| (0..n_players).map(|i| rec.value_at(i, x)).collect());
+            let cost = x1.map(|x| {
+                (0..n_players)
+                    .map(|i| (!unbounded[i]).then(|| rec.value_at(i, x)))
+                    .collect()
+            });
             return Ok(KnownInfinite {
                 k: mat_to_rows(rec.k()),
                 l: rec.l().iter().copied().collect(),

@@ -154,7 +154,7 @@ fn check_lqr(discounted: bool) {
                 rho
             );
             let want = 0.5 * (x1.transpose() * &x * &x1);
-            let got = inf.cost.as_ref().expect("x1 given")[0];
+            let got = inf.cost.as_ref().expect("x1 given")[0].expect("bounded");
             let scale = 1.0 + 0.5 * x.norm_max() * x1.norm_l1() * x1.norm_l1();
             prop_assert!(
                 (got - want).abs() <= tol * scale,

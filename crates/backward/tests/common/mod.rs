@@ -41,13 +41,7 @@ pub fn predictors(game: &Game, horizon: usize) -> Result<Predictors, String> {
 
 /// Algorithm 1 for `horizon` on given predictors.
 pub fn solve_with(game: &Game, pred: Predictors, horizon: usize) -> Result<Solved, BackwardError> {
-    let dims = Dims {
-        inputs: game.players.iter().map(|p| p.inputs).collect(),
-        outputs: game.p(),
-        t_ini: game.t_ini,
-        t_max: horizon,
-    };
-    let mut solver = Solver::new(dims, SolverSettings::default());
+    let mut solver = Solver::new(Dims::for_game(game, horizon), SolverSettings::default());
     solver.solve(&pred, game.costs(), horizon)?;
     Ok(Solved {
         pred,

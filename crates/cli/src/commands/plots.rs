@@ -97,7 +97,7 @@ pub fn sweep_figures(
             horizons: horizons.clone(),
             cost: doc.horizons.iter().map(|h| h.closed_loop_cost[i]).collect(),
             divergent: doc.horizons.iter().map(|h| h.divergent).collect(),
-            known_cost: doc.known_cost.as_ref().map(|k| k[i]),
+            known_cost: doc.known_cost.as_ref().and_then(|k| k[i]),
         })
         .collect();
     written.extend(

@@ -102,7 +102,10 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
         let known = s
             .known_cost
             .as_ref()
-            .map(|k| format!("   known game J^i(x1) = {:.6}", k[i]))
+            .map(|k| match k[i] {
+                Some(v) => format!("   known game J^i(x1) = {v:.6}"),
+                None => "   known game J^i(x1) unbounded".into(),
+            })
             .unwrap_or_default();
         out.push_str(&format!(
             "  {:<10} T = {pick}: {}   T = {}: {}{known}\n",
