@@ -4,7 +4,7 @@
 //! Every fixture is deterministic (seeded), so two runs of the suite time the same problems.
 
 use ddgame_backward::{Dims, Solver, SolverSettings};
-use ddgame_game::{uniform_inputs, Costs, Player, Reference, Trajectory};
+use ddgame_game::{uniform_inputs, Costs, Objective, Player, Reference, Trajectory};
 use ddgame_hankel::{predictors_for_horizon, Predictors, RankOptions};
 use ddgame_testkit::sysdata::{rng, uniform};
 use faer::linalg::matmul::matmul;
@@ -180,6 +180,7 @@ fn shaped_once(shape: Shape, seed: u64) -> Prepared {
                 r: rr,
                 discount: uniform(&mut r, 0.8, 1.0),
                 reference: Reference::Constant(Col::from_fn(p, |_| uniform(&mut r, -1.0, 1.0))),
+                objective: Objective::Minimize,
             }
         })
         .collect();

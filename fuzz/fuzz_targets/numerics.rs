@@ -8,7 +8,7 @@
 #![no_main]
 
 use ddgame_backward::{Dims, Solver, SolverSettings};
-use ddgame_game::{uniform_inputs, Game, InitialWindow, Player, Reference, System, Trajectory};
+use ddgame_game::{uniform_inputs, Game, InitialWindow, Objective, Player, Reference, System, Trajectory};
 use ddgame_hankel::{predictors_for_horizon, RankOptions, RankReport, Tolerance};
 use faer::{Col, Mat, MatRef};
 use libfuzzer_sys::arbitrary::{self, Arbitrary};
@@ -203,6 +203,7 @@ fn player(pc: &PlayerCase, sizes: &[usize], p: usize, i: usize) -> Player {
             k => f64::from(k) / 256.0,
         },
         reference,
+        objective: Objective::Minimize,
     }
 }
 

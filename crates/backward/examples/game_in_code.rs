@@ -7,7 +7,9 @@
 //! Run with `cargo run --release -p ddgame-backward --example game_in_code`.
 
 use ddgame_backward::{Dims, Solver, SolverSettings};
-use ddgame_game::{uniform_inputs, Game, InitialWindow, Player, Reference, System, Trajectory};
+use ddgame_game::{
+    uniform_inputs, Game, InitialWindow, Objective, Player, Reference, System, Trajectory,
+};
 use ddgame_hankel::{predictors_for_horizon, RankOptions, RankReport};
 use ddgame_oracle::{finite_horizon, Dynamics};
 use faer::{mat, Col, Mat};
@@ -33,6 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r: vec![mat![[0.4]], mat![[0.05]]],
             discount: 0.95,
             reference: Reference::Constant(Col::from_fn(1, |_| 1.0)),
+            objective: Objective::Minimize,
         },
         Player {
             name: "south".into(),
@@ -41,6 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r: vec![mat![[-0.05]], mat![[0.8]]],
             discount: 0.9,
             reference: Reference::Constant(Col::from_fn(1, |_| -0.5)),
+            objective: Objective::Minimize,
         },
     ];
 

@@ -7,7 +7,7 @@
 //! Run with `cargo run --release -p ddgame-backward --example solver_reuse`.
 
 use ddgame_backward::{Dims, Solver, SolverSettings};
-use ddgame_game::{uniform_inputs, Costs, Player, Reference, System, Trajectory};
+use ddgame_game::{uniform_inputs, Costs, Objective, Player, Reference, System, Trajectory};
 use ddgame_hankel::{predictors_for_horizon, RankOptions};
 use ddgame_oracle::{finite_horizon, Dynamics};
 use faer::{mat, Col, Mat};
@@ -24,6 +24,7 @@ fn players(g: usize) -> Vec<Player> {
             r: vec![mat![[0.5 + 0.05 * s]], mat![[-0.1]]],
             discount: 0.8,
             reference: Reference::Constant(Col::from_fn(2, |k| [-1.0, 0.3][k] * w)),
+            objective: Objective::Minimize,
         },
         Player {
             name: "player 2".into(),
@@ -39,6 +40,7 @@ fn players(g: usize) -> Vec<Player> {
             } else {
                 Reference::Constant(Col::from_fn(2, |k| [0.4, -0.3][k] + 0.1 * s))
             },
+            objective: Objective::Minimize,
         },
     ]
 }

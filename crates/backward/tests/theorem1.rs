@@ -30,7 +30,7 @@ use common::{
     EPS, MAX_GAIN,
 };
 use ddgame_backward::BackwardError;
-use ddgame_game::{mat_from_rows, Game, InitialWindow, Player, Reference, Trajectory};
+use ddgame_game::{mat_from_rows, Game, InitialWindow, Objective, Player, Reference, Trajectory};
 use ddgame_oracle::{finite_horizon, infinite_horizon, Dynamics, InfiniteOptions, OracleError};
 use ddgame_testkit::checks::{mat_pow, run_counted, Case};
 use ddgame_testkit::sysdata::{random_col, rng, simulate_data};
@@ -274,6 +274,7 @@ fn long_horizon_single_player_gain_from_data_is_the_lqr_gain() {
             r: vec![Mat::<f64>::identity(m, m) * faer::Scale(0.5)],
             discount: 1.0,
             reference: Reference::Constant(Col::zeros(n)),
+            objective: Objective::Minimize,
         };
         let game = Game::new(
             1,

@@ -209,14 +209,28 @@ const CASES: &[Case] = &[
         stderr: &["players[0].q", "is not symmetric"],
     },
     Case {
-        name: "indefinite q",
+        name: "own-input Hessian indefinite at a stage",
         args: |d| {
-            edited(d, &["check"], |v| {
-                v["players"][1]["q"] = json!([[1.0, 2.0], [2.0, 1.0]])
+            edited(d, &["solve", "--horizon", "5"], |v| {
+                v["players"][1]["q"] = json!([[-30.0, 0.0], [0.0, -30.0]])
             })
         },
         status: 2,
-        stderr: &["players[1].q", "is not positive semidefinite"],
+        stderr: &[
+            "players[1]",
+            "at stage t = 5",
+            "not convex in their own input",
+        ],
+    },
+    Case {
+        name: "a maximizer with a positive own-input weight",
+        args: |d| {
+            edited(d, &["check"], |v| {
+                v["players"][0]["objective"] = json!("maximize")
+            })
+        },
+        status: 2,
+        stderr: &["players[0].r[0]", "negative definite for a maximizer"],
     },
     Case {
         name: "R^ii not positive definite",

@@ -87,12 +87,12 @@ impl From<HankelError> for Error {
     }
 }
 
+// A stage problem that is not convex in a player's own input is a property of the game as
+// given (its Q^i and R^{ij}), so it is bad input; a singular H̃_t is numerical trouble.
 impl From<BackwardError> for Error {
     fn from(e: BackwardError) -> Self {
         match e {
-            BackwardError::Singular { .. } | BackwardError::NotConvex { .. } => {
-                Error::numerical(e.to_string())
-            }
+            BackwardError::Singular { .. } => Error::numerical(e.to_string()),
             _ => Error::input(e.to_string()),
         }
     }
@@ -102,7 +102,6 @@ impl From<OracleError> for Error {
     fn from(e: OracleError) -> Self {
         match e {
             OracleError::Singular { .. }
-            | OracleError::NotConvex { .. }
             | OracleError::NotConverged { .. }
             | OracleError::Diverged(_) => Error::numerical(e.to_string()),
             _ => Error::input(e.to_string()),
@@ -114,10 +113,16 @@ impl From<HorizonError> for Error {
     fn from(e: HorizonError) -> Self {
         match e {
             HorizonError::Backward {
-                source: BackwardError::Singular { .. } | BackwardError::NotConvex { .. },
+                source: BackwardError::Singular { .. },
                 ..
             }
-            | HorizonError::Window { .. } => Error::numerical(e.to_string()),
+            | HorizonError::Window {
+                source:
+                    OracleError::Singular { .. }
+                    | OracleError::NotConverged { .. }
+                    | OracleError::Diverged(_),
+                ..
+            } => Error::numerical(e.to_string()),
             _ => Error::input(e.to_string()),
         }
     }

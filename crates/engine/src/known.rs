@@ -6,7 +6,7 @@ use ddgame_oracle::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::options::positive;
+use crate::options::{own_optional_values, own_values, positive};
 use crate::solve::DEFAULT_MAX_CONDITION;
 use crate::Error;
 
@@ -93,7 +93,10 @@ pub fn known(game: &Game, opts: &KnownOptions) -> Result<KnownDoc, Error> {
                 max_iter: opts.max_iter,
                 ..Default::default()
             };
-            let r = infinite_horizon(Dynamics::from(sys), game.costs(), x1, iopts)?;
+            let mut r = infinite_horizon(Dynamics::from(sys), game.costs(), x1, iopts)?;
+            if let Some(c) = r.cost.as_mut() {
+                own_optional_values(game, c);
+            }
             Ok(KnownDoc::Infinite(r))
         }
         (false, horizon) => {
@@ -106,13 +109,16 @@ pub fn known(game: &Game, opts: &KnownOptions) -> Result<KnownDoc, Error> {
                     opts.max_horizon
                 )));
             }
-            let r = finite_horizon(
+            let mut r = finite_horizon(
                 Dynamics::from(sys),
                 game.costs(),
                 horizon,
                 x1,
                 DEFAULT_MAX_CONDITION,
             )?;
+            if let Some(c) = r.cost.as_mut() {
+                own_values(game, c);
+            }
             Ok(KnownDoc::Finite(r))
         }
     }

@@ -146,3 +146,20 @@ pub fn positive(name: &str, v: f64) -> Result<(), Error> {
         )))
     }
 }
+
+/// Each player's cost of the solvers (minimization convention) in the player's own convention:
+/// a maximizer's value is its payoff.
+pub(crate) fn own_values(game: &Game, values: &mut [f64]) {
+    for (v, pl) in values.iter_mut().zip(&game.players) {
+        *v *= pl.objective.sign();
+    }
+}
+
+/// [`own_values`] where some values may be missing.
+pub(crate) fn own_optional_values(game: &Game, values: &mut [Option<f64>]) {
+    for (v, pl) in values.iter_mut().zip(&game.players) {
+        if let Some(v) = v {
+            *v *= pl.objective.sign();
+        }
+    }
+}

@@ -5,7 +5,7 @@ use ddgame_hankel::predictors_for_horizon;
 use ddgame_horizon::{play as run_play, Play};
 use serde::{Deserialize, Serialize};
 
-use crate::options::positive;
+use crate::options::{own_optional_values, positive};
 use crate::solve::DEFAULT_MAX_CONDITION;
 use crate::{DataOptions, Error};
 
@@ -74,12 +74,14 @@ pub fn play(game: &Game, opts: &PlayOptions) -> Result<Play, Error> {
             Error::from(e).prefixed(&format!("--horizons {}", listed.join(",")))
         })?;
     let (z0, _) = opts.data.initial_window(game, &pred)?;
-    Ok(run_play(
+    let mut result = run_play(
         &pred,
         game.costs(),
         z0.as_ref(),
         &opts.horizons,
         opts.steps,
         opts.max_condition,
-    )?)
+    )?;
+    own_optional_values(game, &mut result.closed_loop_cost);
+    Ok(result)
 }

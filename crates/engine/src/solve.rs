@@ -5,7 +5,7 @@ use ddgame_game::Game;
 use ddgame_hankel::predictors_for_horizon;
 use serde::{Deserialize, Serialize};
 
-use crate::options::positive;
+use crate::options::{own_values, positive};
 use crate::{DataOptions, Error};
 
 /// Default condition-number limit of the stage matrices H̃_t (and H̄): at most 12 of the 16
@@ -79,7 +79,14 @@ pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
     };
     let mut solver = Solver::new(dims, settings);
     solver.solve(&pred, game.costs(), horizon)?;
-    let eq = solver.equilibrium(z0.as_ref());
+    let mut eq = solver.equilibrium(z0.as_ref());
+    own_values(game, &mut eq.cost);
+    for (v, pl) in eq.value.iter_mut().zip(&game.players) {
+        let sign = pl.objective.sign();
+        v.p.iter_mut().flatten().for_each(|x| *x *= sign);
+        v.s.iter_mut().for_each(|x| *x *= sign);
+        v.w *= sign;
+    }
     Ok(SolveDoc {
         horizon: eq.horizon,
         stages: eq.stages,

@@ -6,7 +6,7 @@ use ddgame_horizon::{sweep as run_sweep, HorizonResult, Method, SweepOptions as 
 use ddgame_oracle::{infinite_horizon, Dynamics, InfiniteOptions};
 use serde::{Deserialize, Serialize};
 
-use crate::options::positive;
+use crate::options::{own_optional_values, positive};
 use crate::solve::DEFAULT_MAX_CONDITION;
 use crate::{DataOptions, Error};
 
@@ -151,7 +151,10 @@ pub fn sweep(
         steps: a.steps,
         max_condition: a.max_condition,
     };
-    let s = run_sweep(&pred, game.costs(), z0.as_ref(), &hopts, progress)?;
+    let mut s = run_sweep(&pred, game.costs(), z0.as_ref(), &hopts, progress)?;
+    for h in s.horizons.iter_mut() {
+        own_optional_values(game, &mut h.closed_loop_cost);
+    }
     let known_cost = known_cost?;
     Ok(SweepDoc {
         horizons: s.horizons,
@@ -178,5 +181,8 @@ pub fn known_cost(game: &Game) -> Result<Option<Vec<Option<f64>>>, Error> {
         Some(x1.as_ref()),
         InfiniteOptions::default(),
     )?;
-    Ok(r.cost)
+    Ok(r.cost.map(|mut c| {
+        own_optional_values(game, &mut c);
+        c
+    }))
 }

@@ -67,14 +67,41 @@ impl Reference {
     }
 }
 
+/// Whether a player minimizes a cost or maximizes a payoff.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Objective {
+    /// The player minimizes J^i (the paper's convention).
+    #[default]
+    Minimize,
+    /// The player maximizes its payoff Π^i = ½ Σ δ_i^{t−1}[(y_t − l^i)ᵀQ^i(y_t − l^i) + Σ_j u_jᵀR^{ij}u_j]
+    /// with the weights as written (typically negative definite): the same game as minimizing
+    /// J^i = −Π^i.
+    Maximize,
+}
+
+impl Objective {
+    /// +1 for a minimizer, −1 for a maximizer: what turns a cost of the solvers (always in the
+    /// minimization convention) into the player's own value.
+    pub fn sign(self) -> f64 {
+        match self {
+            Objective::Minimize => 1.0,
+            Objective::Maximize => -1.0,
+        }
+    }
+}
+
 /// One player's cost: Q^i, R^{ij} for every j, δ_i and l^i.
+///
+/// `q` and `r` are in the minimization convention the solvers use: a maximizer's are the
+/// negated weights of its payoff ([`Objective::Maximize`]).
 #[derive(Clone, Debug)]
 pub struct Player {
     /// Label in reports and plots.
     pub name: String,
     /// m_i, the number of inputs this player controls.
     pub inputs: usize,
-    /// Q^i (p × p, symmetric positive semidefinite).
+    /// Q^i (p × p, symmetric; it may be indefinite).
     pub q: Mat<f64>,
     /// R^{ij} for j = 1..N (m_j × m_j, symmetric; R^{ii} positive definite).
     pub r: Vec<Mat<f64>>,
@@ -82,6 +109,8 @@ pub struct Player {
     pub discount: f64,
     /// l^i_t.
     pub reference: Reference,
+    /// Minimize (the default) or maximize.
+    pub objective: Objective,
 }
 
 /// One offline trajectory: `u` is len × m, `y` is len × p (row k is time step k + 1).
@@ -268,6 +297,7 @@ mod tests {
             r: vec![Mat::identity(1, 1)],
             discount: 1.0,
             reference,
+            objective: Objective::Minimize,
         }
     }
 

@@ -9,7 +9,9 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::matrix::{mat_from_rows, Rows};
-use crate::{source, Game, GameError, InitialWindow, Player, Reference, System, Trajectory};
+use crate::{
+    source, Game, GameError, InitialWindow, Objective, Player, Reference, System, Trajectory,
+};
 
 /// The problem file as written by users (before validation).
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -45,6 +47,9 @@ pub struct PlayerSpec {
     pub discount: f64,
     /// l^i.
     pub reference: ReferenceSpec,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// `"minimize"` (default) or `"maximize"`: a maximizer's `q` and `r` weigh its payoff.
+    pub objective: Option<Objective>,
 }
 
 /// A reference: one p-vector, or one p-vector per stage.
@@ -273,10 +278,13 @@ fn width(rows: &Rows) -> usize {
 
 fn player(i: usize, spec: &PlayerSpec, p: usize) -> Result<Player, GameError> {
     let f = |name: &str| format!("players[{i}].{name}");
-    let q = matrix(&f("q"), &spec.q, spec.q.len())?;
+    let objective = spec.objective.unwrap_or_default();
+    // The solvers minimize: a maximizer's weights are negated once, here.
+    let sign = faer::Scale(objective.sign());
+    let q = matrix(&f("q"), &spec.q, spec.q.len())? * sign;
     let mut r = Vec::with_capacity(spec.r.len());
     for (j, rj) in spec.r.iter().enumerate() {
-        r.push(matrix(&format!("players[{i}].r[{j}]"), rj, rj.len())?);
+        r.push(matrix(&format!("players[{i}].r[{j}]"), rj, rj.len())? * sign);
     }
     let reference = match &spec.reference {
         ReferenceSpec::Constant(l) => Reference::Constant(faer::Col::from_fn(l.len(), |k| l[k])),
@@ -295,6 +303,7 @@ fn player(i: usize, spec: &PlayerSpec, p: usize) -> Result<Player, GameError> {
         r,
         discount: spec.discount,
         reference,
+        objective,
     })
 }
 

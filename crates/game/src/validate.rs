@@ -2,12 +2,10 @@
 
 use faer::{MatRef, Side};
 
-use crate::{Game, GameError, Player, Reference};
+use crate::{Game, GameError, Objective, Player, Reference};
 
 /// Relative tolerance of the symmetry test: |a_ij − a_ji| ≤ SYMMETRY_TOL · max(1, max|a|).
 pub const SYMMETRY_TOL: f64 = 1e-10;
-/// Q^i counts as positive semidefinite when λ_min ≥ −PSD_TOL · max(1, ‖Q‖_max).
-pub const PSD_TOL: f64 = 1e-10;
 
 fn inv(field: impl Into<String>, message: impl Into<String>) -> GameError {
     GameError::invalid(field, message)
@@ -135,16 +133,9 @@ pub(crate) fn players(t_ini: usize, players: &[Player]) -> Result<(), GameError>
         }
         square(&f("q"), pl.q.as_ref(), p)?;
         finite(&f("q"), pl.q.as_ref())?;
+        // Q^i may be indefinite: what an equilibrium needs is that each player's stage problem
+        // is strictly convex in their own input, which the solvers test stage by stage.
         symmetric(&f("q"), pl.q.as_ref())?;
-        let lmin =
-            pl.q.self_adjoint_eigenvalues(Side::Lower)
-                .map_err(|_| inv(f("q"), "eigenvalues could not be computed"))?[0];
-        if lmin < -PSD_TOL * pl.q.norm_max().max(1.0) {
-            return Err(inv(
-                f("q"),
-                format!("is not positive semidefinite (smallest eigenvalue {lmin:.3e})"),
-            ));
-        }
         if pl.r.len() != n_players {
             return Err(inv(
                 f("r"),
@@ -160,10 +151,17 @@ pub(crate) fn players(t_ini: usize, players: &[Player]) -> Result<(), GameError>
             finite(&field, rij.as_ref())?;
             symmetric(&field, rij.as_ref())?;
         }
+        // In the minimization convention (a maximizer's weights negated), R^ii ≻ 0 is the
+        // condition on the player's own input weight at the last stage.
         if pl.r[i].llt(Side::Lower).is_err() {
             return Err(inv(
                 format!("players[{i}].r[{i}]"),
-                "R^ii must be positive definite",
+                match pl.objective {
+                    Objective::Minimize => "R^ii must be positive definite",
+                    Objective::Maximize => {
+                        "R^ii must be negative definite for a maximizer (its own input must cost payoff)"
+                    }
+                },
             ));
         }
         if !(pl.discount > 0.0 && pl.discount <= 1.0) {

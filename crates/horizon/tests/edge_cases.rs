@@ -8,7 +8,9 @@
 //! J^{i*} = J^i(x_1) when the initial window is consistent with x_1.
 
 use ddgame_backward::{BackwardError, Dims, Solver, SolverSettings};
-use ddgame_game::{uniform_inputs, Game, InitialWindow, Player, Reference, System, Trajectory};
+use ddgame_game::{
+    uniform_inputs, Game, InitialWindow, Objective, Player, Reference, System, Trajectory,
+};
 use ddgame_hankel::{
     predictors_for_horizon, HankelError, Predictors, RankOptions, RankReport, Tolerance,
 };
@@ -118,6 +120,7 @@ fn player(i: usize, sizes: &[usize], p: usize, discount: f64) -> Player {
             .collect(),
         discount,
         reference: Reference::Constant(Col::from_fn(p, |k| 0.5 - 0.3 * k as f64 + 0.2 * i as f64)),
+        objective: Objective::Minimize,
     }
 }
 
@@ -162,6 +165,7 @@ fn delay_game(k: usize) -> Game {
             r: vec![mat(&[&[9.0]]), mat(&[&[0.0]])],
             discount: 1.0,
             reference: Reference::Constant(Col::from_fn(2, |_| 0.0)),
+            objective: Objective::Minimize,
         },
         Player {
             name: "player 2".into(),
@@ -170,6 +174,7 @@ fn delay_game(k: usize) -> Game {
             r: vec![mat(&[&[0.0]]), mat(&[&[9.0]])],
             discount: 1.0,
             reference: Reference::Constant(Col::from_fn(2, |_| 0.0)),
+            objective: Objective::Minimize,
         },
     ];
     game_on(sys, players, k, &[120], 1.0, 5)

@@ -18,7 +18,7 @@
 //! one Riccati step, relative to the size of its terms). Systems
 //! whose closed loop contracts slowly (ρ > 0.98, where 1/(1 − ρ²) > 25) are skipped and counted.
 
-use ddgame_game::{mat_from_rows, Costs, Player, Reference};
+use ddgame_game::{mat_from_rows, Costs, Objective, Player, Reference};
 use ddgame_oracle::{infinite_horizon, Dynamics, InfiniteOptions};
 use ddgame_testkit::checks::{run_counted, Case};
 use ddgame_testkit::sysdata::{random_col, random_mat, rng, uniform};
@@ -84,6 +84,7 @@ fn check_lqr(discounted: bool) {
                 r: vec![rr.clone()],
                 discount: delta,
                 reference: Reference::Constant(Col::zeros(n)),
+                objective: Objective::Minimize,
             }];
             let x1 = random_col(&mut r, n, 1.0);
             let opts = InfiniteOptions::default();

@@ -4,7 +4,9 @@
 //! and proptest strategies for random games (N 1–4, m_i 1–3, p 1–4, n 1–6, several trajectories,
 //! constant and time-varying references, δ_i < 1 and = 1). Used as a dev-dependency only.
 
-use ddgame_game::{uniform_inputs, Game, InitialWindow, Player, Reference, System, Trajectory};
+use ddgame_game::{
+    uniform_inputs, Game, InitialWindow, Objective, Player, Reference, System, Trajectory,
+};
 use faer::{Col, Mat};
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
@@ -31,6 +33,7 @@ pub fn paper_players() -> Vec<Player> {
             r: vec![mat(&[&[0.5]]), mat(&[&[-0.1]])],
             discount: 0.8,
             reference: Reference::Constant(col(&[-1.0, 0.3])),
+            objective: Objective::Minimize,
         },
         Player {
             name: "player 2".into(),
@@ -39,6 +42,7 @@ pub fn paper_players() -> Vec<Player> {
             r: vec![mat(&[&[-0.3]]), mat(&[&[1.0]])],
             discount: 0.9,
             reference: Reference::Constant(col(&[0.4, -0.3])),
+            objective: Objective::Minimize,
         },
     ]
 }
@@ -92,6 +96,7 @@ pub fn scalar_player(name: &str, q: f64, r: &[f64]) -> Player {
         r: r.iter().map(|&rij| mat(&[&[rij]])).collect(),
         discount: 1.0,
         reference: Reference::Constant(Col::zeros(1)),
+        objective: Objective::Minimize,
     }
 }
 
@@ -231,6 +236,7 @@ pub fn random_game(shape: &GameShape) -> RandomGame {
                     rng.random_range(0.5..1.0)
                 },
                 reference,
+                objective: Objective::Minimize,
             }
         })
         .collect();

@@ -1,6 +1,6 @@
 //! The infinite-horizon regret of a stationary profile on known affine dynamics.
 
-use ddgame_game::{Costs, Player, Reference};
+use ddgame_game::{Costs, Objective, Player, Reference};
 use ddgame_oracle::{infinite_horizon, Dynamics, InfiniteOptions, Offsets, OracleError};
 use faer::{Col, ColRef, Mat, MatRef};
 use serde::{Deserialize, Serialize};
@@ -138,6 +138,7 @@ fn best_response(
         r: vec![pl.r[i].clone()],
         discount: pl.discount,
         reference: Reference::Constant(reference),
+        objective: Objective::Minimize,
     };
     let players = [player];
     let dyns = Dynamics {
