@@ -13,7 +13,6 @@ use ddgame_game::problem::{ProblemFile, ReferenceSpec};
 use ddgame_game::Game;
 use ddgame_hankel::{predictors_for_horizon, RankOptions};
 use ddgame_verify::{finite_regret, StageStrategy};
-use faer::{Col, Mat};
 use std::path::Path;
 
 fn paper_file() -> ProblemFile {
@@ -99,23 +98,10 @@ fn an_indefinite_state_cost_is_solved_and_certified() {
     .expect("convex in each player's own input");
     let (pred, _) =
         predictors_for_horizon(&g.data, g.t_ini, horizon, &RankOptions::default()).unwrap();
-    let ks: Vec<Mat<f64>> = doc
+    let stages: Vec<StageStrategy> = doc
         .stages
         .iter()
-        .map(|s| ddgame_game::mat_from_rows(&s.k, s.k[0].len()))
-        .collect();
-    let ls: Vec<Col<f64>> = doc
-        .stages
-        .iter()
-        .map(|s| Col::from_fn(s.l.len(), |i| s.l[i]))
-        .collect();
-    let stages: Vec<StageStrategy<'_>> = ks
-        .iter()
-        .zip(&ls)
-        .map(|(k, l)| StageStrategy {
-            k: k.as_ref(),
-            l: l.as_ref(),
-        })
+        .map(|s| StageStrategy::from_rows(&s.k, &s.l).unwrap())
         .collect();
     let cert = finite_regret(&pred, g.costs(), &stages, g.initial.stacked().as_ref()).unwrap();
     for (i, r) in cert.players.iter().enumerate() {

@@ -10,12 +10,24 @@ use crate::infinite::Regret;
 use crate::VerifyError;
 
 /// K_t and L_t of one stage, all players stacked: u_t = K_t U_{t−1} + L_t.
-#[derive(Clone, Copy, Debug)]
-pub struct StageStrategy<'a> {
+#[derive(Clone, Debug, PartialEq)]
+pub struct StageStrategy {
     /// K_t, m × d_{t−1}.
-    pub k: MatRef<'a, f64>,
+    pub k: Mat<f64>,
     /// L_t, m entries.
-    pub l: ColRef<'a, f64>,
+    pub l: Col<f64>,
+}
+
+impl StageStrategy {
+    /// A stage from its gains as lists of rows (the layout of `solve`'s `stages`); `None` when
+    /// the rows differ in length or L has another number of entries.
+    pub fn from_rows(k: &[Vec<f64>], l: &[f64]) -> Option<StageStrategy> {
+        let cols = k.first().map_or(0, Vec::len);
+        (k.iter().all(|r| r.len() == cols) && l.len() == k.len()).then(|| StageStrategy {
+            k: Mat::from_fn(k.len(), cols, |i, j| k[i][j]),
+            l: Col::from_fn(l.len(), |i| l[i]),
+        })
+    }
 }
 
 /// The certificate of a T-stage profile.
@@ -70,7 +82,7 @@ impl Value {
 pub fn finite_regret(
     pred: &Predictors,
     costs: Costs<'_>,
-    stages: &[StageStrategy<'_>],
+    stages: &[StageStrategy],
     z0: ColRef<'_, f64>,
 ) -> Result<FiniteRegret, VerifyError> {
     let horizon = stages.len();
@@ -110,7 +122,7 @@ pub fn finite_regret(
     history.get_mut(..d0).copy_from(z0);
     for (t, st) in stages.iter().enumerate() {
         let dt = d(t + 1);
-        let u = st.k * history.get(..dt) + st.l;
+        let u = &st.k * history.get(..dt) + &st.l;
         history.get_mut(dt..dt + m).copy_from(&u);
     }
     let offsets = costs.input_offsets();
@@ -143,7 +155,7 @@ pub fn finite_regret(
             };
             // The profile's own value.
             let (h, hv, c) = stage_terms(&profile);
-            profile = close(&h, &hv, c, dp, st.k, st.l);
+            profile = close(&h, &hv, c, dp, st.k.as_ref(), st.l.as_ref());
             // The best response: player i's rows by minimization.
             let (h, hv, c) = stage_terms(&best);
             let hii = h.get(dp + own.start..dp + own.end, dp + own.start..dp + own.end);
@@ -153,8 +165,8 @@ pub fn finite_regret(
                     at: format!("at stage t = {t}"),
                 });
             }
-            let mut k_hat = st.k.to_owned();
-            let mut l_hat = st.l.to_owned();
+            let mut k_hat = st.k.clone();
+            let mut l_hat = st.l.clone();
             k_hat.get_mut(own.clone(), ..).fill(0.0);
             l_hat.get_mut(own.clone()).fill(0.0);
             let h_iu = h.get(dp + own.start..dp + own.end, dp..dt);

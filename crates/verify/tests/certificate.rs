@@ -22,7 +22,7 @@ use ddgame_oracle::{infinite_horizon, Dynamics, InfiniteOptions};
 use ddgame_testkit::checks::{run_counted, Case};
 use ddgame_testkit::{game_shapes, paper_game, random_game};
 use ddgame_verify::{finite_regret, infinite_regret, window_on_system, StageStrategy};
-use faer::{Col, Mat};
+use faer::Col;
 use proptest::prelude::*;
 
 #[test]
@@ -47,14 +47,10 @@ fn algorithm_1_equilibria_have_zero_regret_and_perturbed_ones_do_not() {
             return Ok(Case::Skipped("ill-conditioned".into()));
         }
         let z0 = game.initial.stacked();
-        let ks: Vec<Mat<f64>> = (1..=horizon).map(|t| solver.k(t).to_owned()).collect();
-        let ls: Vec<Col<f64>> = (1..=horizon).map(|t| solver.l(t).to_owned()).collect();
-        let stages: Vec<StageStrategy<'_>> = ks
-            .iter()
-            .zip(&ls)
-            .map(|(k, l)| StageStrategy {
-                k: k.as_ref(),
-                l: l.as_ref(),
+        let stages: Vec<StageStrategy> = (1..=horizon)
+            .map(|t| StageStrategy {
+                k: solver.k(t).to_owned(),
+                l: solver.l(t).to_owned(),
             })
             .collect();
         let cert = finite_regret(&pred, game.costs(), &stages, z0.as_ref())
@@ -82,27 +78,24 @@ fn algorithm_1_equilibria_have_zero_regret_and_perturbed_ones_do_not() {
             }
         }
         // Player 0's first-stage gains off by 1 %: a deviation pays.
-        let mut k1 = ks[0].clone();
+        let mut k1 = stages[0].k.clone();
         let rows = game.players[0].inputs;
         for r in 0..rows {
             for c in 0..k1.ncols() {
                 k1[(r, c)] *= 1.01;
             }
         }
-        let mut l1 = ls[0].clone();
+        let mut l1 = stages[0].l.clone();
         for r in 0..rows {
             l1[r] = 1.01 * l1[r] + 0.01;
         }
+        let moved = (&k1 - &stages[0].k).norm_l2() + (&l1 - &stages[0].l).norm_l2();
         let mut perturbed = stages.clone();
-        perturbed[0] = StageStrategy {
-            k: k1.as_ref(),
-            l: l1.as_ref(),
-        };
+        perturbed[0] = StageStrategy { k: k1, l: l1 };
         let cert = finite_regret(&pred, game.costs(), &perturbed, z0.as_ref())
             .map_err(|e| TestCaseError::fail(e.to_string()))?;
         let r = &cert.players[0];
         let (cost, regret) = (r.cost.unwrap(), r.regret.unwrap());
-        let moved = (k1 - &ks[0]).norm_l2() + (l1 - &ls[0]).norm_l2();
         if moved > 1e-6 {
             // Far above the rounding level that Nash profiles show.
             let floor = 1e3 * 1e-10 * (1.0 + cost.abs());
