@@ -39,7 +39,7 @@ pub use known::{known, KnownDoc, KnownOptions};
 pub use options::{non_negative, positive, DataOptions, DEFAULT_INITIAL_TOL, DEFAULT_MAX_ELEMENTS};
 pub use play::{play, PlayOptions};
 pub use report::{report, ReportDoc, ReportOptions};
-pub use simulate::{simulate, SimulateOptions};
+pub use simulate::{simulate, ProcessChannel, SimulateOptions};
 pub use solve::{solve, SolveDoc, SolveOptions, DEFAULT_MAX_CONDITION};
 pub use sweep::{known_cost, sweep, SweepDoc, SweepMethod, SweepOptions, SweepSettings};
 

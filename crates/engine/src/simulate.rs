@@ -1,11 +1,12 @@
-//! `simulate`: offline data and matched initial data from a problem file's known system.
+//! `simulate`: offline data and matched initial data from a problem file's known system, with
+//! measurement and process noise on request.
 
 use ddgame_game::problem::{DataSpec, MatrixSpec, ProblemFile, WindowSpec};
-use ddgame_game::{mat_from_rows, mat_to_rows, uniform_inputs, System};
-use faer::Col;
+use ddgame_game::{gaussian_noise, mat_from_rows, mat_to_rows, uniform_inputs, System};
+use faer::{Col, Mat};
 use serde::{Deserialize, Serialize};
 
-use crate::options::positive;
+use crate::options::{non_negative, positive};
 use crate::Error;
 
 /// Options of `simulate`.
@@ -37,6 +38,57 @@ pub struct SimulateOptions {
     /// Largest number of samples generated.
     #[cfg_attr(feature = "clap", arg(long, default_value_t = 10_000_000))]
     pub max_samples: usize,
+    /// Measurement noise: white Gaussian of standard deviation S times the RMS of the clean
+    /// outputs, on every offline output and on the initial window's outputs (S = 0.01 is an
+    /// SNR of 40 dB).
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            value_name = "S",
+            default_value_t = 0.0,
+            allow_negative_numbers = true
+        )
+    )]
+    pub output_noise: f64,
+    /// Process noise: white Gaussian w_t of standard deviation S in x_{t+1} = Ax + Bu + G w_t,
+    /// through the channel G of `process_channel`, in the offline data and the initial window.
+    #[cfg_attr(
+        feature = "clap",
+        arg(
+            long,
+            value_name = "S",
+            default_value_t = 0.0,
+            allow_negative_numbers = true
+        )
+    )]
+    pub process_noise: f64,
+    /// The channel G of process noise: `input` (G = B, the inputs as applied are disturbed) or
+    /// `state` (G = I, every state).
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "input"))]
+    pub process_channel: ProcessChannel,
+    /// Seed of the noise (default: `seed`).
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub noise_seed: Option<u64>,
+}
+
+/// Where process noise enters the state (`--process-channel`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum ProcessChannel {
+    /// G = B: noise on the inputs as the plant receives them.
+    #[default]
+    Input,
+    /// G = I: noise on every state.
+    State,
+}
+
+/// An independent seed for each noise stream: `kind` names the stream, `index` the trajectory.
+fn stream(seed: u64, kind: u64, index: u64) -> u64 {
+    seed.wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        .wrapping_add(kind.wrapping_mul(0x1000_0000_01b3))
+        .wrapping_add(index)
 }
 
 impl Default for SimulateOptions {
@@ -48,6 +100,10 @@ impl Default for SimulateOptions {
             initial_state: None,
             keep_initial_inputs: false,
             max_samples: 10_000_000,
+            output_noise: 0.0,
+            process_noise: 0.0,
+            process_channel: ProcessChannel::Input,
+            noise_seed: None,
         }
     }
 }
@@ -59,6 +115,8 @@ pub fn simulate(mut file: ProblemFile, opts: &SimulateOptions) -> Result<Problem
         .clone()
         .ok_or_else(|| Error::input("system: `simulate` needs the known system (A, B, C, D)"))?;
     positive("--range", opts.range)?;
+    non_negative("--output-noise", opts.output_noise)?;
+    non_negative("--process-noise", opts.process_noise)?;
     if opts.lengths.is_empty() {
         return Err(Error::input(
             "--lengths: give at least one trajectory length",
@@ -108,14 +166,52 @@ pub fn simulate(mut file: ProblemFile, opts: &SimulateOptions) -> Result<Problem
         x1: None,
     };
     let t_ini = file.t_ini;
+    let noise_seed = opts.noise_seed.unwrap_or(opts.seed);
+    let channel = match opts.process_channel {
+        ProcessChannel::Input => sys.b.clone(),
+        ProcessChannel::State => Mat::identity(n, n),
+    };
+    let disturbed = |u: &Mat<f64>, x0: faer::ColRef<'_, f64>, kind: u64, s: u64| {
+        if opts.process_noise > 0.0 {
+            let w = gaussian_noise(
+                stream(noise_seed, kind, s),
+                u.nrows(),
+                channel.ncols(),
+                opts.process_noise,
+            );
+            sys.simulate_disturbed(x0, u.as_ref(), Some((channel.as_ref(), w.as_ref())))
+        } else {
+            sys.simulate(x0, u.as_ref())
+        }
+    };
     // Offline data from x^d_1 = 0.
-    file.data = opts
+    let runs: Vec<(Mat<f64>, Mat<f64>)> = opts
         .lengths
         .iter()
         .enumerate()
         .map(|(s, &len)| {
             let u = uniform_inputs(opts.seed.wrapping_add(s as u64), len, m, opts.range);
-            let (y, _) = sys.simulate(Col::zeros(n).as_ref(), u.as_ref());
+            let (y, _) = disturbed(&u, Col::zeros(n).as_ref(), 1, s as u64);
+            (u, y)
+        })
+        .collect();
+    // Measurement noise relative to the RMS of the clean outputs of all trajectories.
+    let (sq, count) = runs.iter().fold((0.0, 0usize), |(sq, c), (_, y)| {
+        (sq + y.squared_norm_l2(), c + y.nrows() * y.ncols())
+    });
+    let noise_std = opts.output_noise * (sq / count.max(1) as f64).sqrt();
+    let measured = |y: Mat<f64>, kind: u64, s: u64| {
+        if noise_std > 0.0 {
+            &y + gaussian_noise(stream(noise_seed, kind, s), y.nrows(), y.ncols(), noise_std)
+        } else {
+            y
+        }
+    };
+    file.data = runs
+        .into_iter()
+        .enumerate()
+        .map(|(s, (u, y))| {
+            let y = measured(y, 2, s as u64);
             DataSpec {
                 u: Some(MatrixSpec::Inline(mat_to_rows(u.as_ref()))),
                 y: Some(MatrixSpec::Inline(mat_to_rows(y.as_ref()))),
@@ -147,7 +243,8 @@ pub fn simulate(mut file: ProblemFile, opts: &SimulateOptions) -> Result<Problem
     } else {
         uniform_inputs(opts.seed.wrapping_add(1_000_003), t_ini, m, opts.range)
     };
-    let (y_ini, x1) = sys.simulate(x0.as_ref(), u_ini.as_ref());
+    let (y_ini, x1) = disturbed(&u_ini, x0.as_ref(), 3, 0);
+    let y_ini = measured(y_ini, 4, 0);
     file.initial = WindowSpec {
         u: mat_to_rows(u_ini.as_ref()),
         y: mat_to_rows(y_ini.as_ref()),

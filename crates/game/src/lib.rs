@@ -28,7 +28,7 @@ pub use error::GameError;
 pub use matrix::{mat_from_rows, mat_to_rows, Rows};
 pub use signal::{Signal, SignalBuffer};
 pub use source::{read_csv, read_npy, DataFile};
-pub use system::{uniform_inputs, System};
+pub use system::{gaussian_noise, uniform_inputs, System};
 
 use faer::{Col, Mat};
 
