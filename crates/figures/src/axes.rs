@@ -178,6 +178,8 @@ impl LogFrame {
 /// How tick labels are written.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum Labels {
+    /// A name for each whole number 1, 2, … (categories).
+    Names(Vec<String>),
     /// Whole numbers.
     Integer,
     /// Decimals with `precision` digits, or scientific when `plain` is false.
@@ -210,6 +212,20 @@ impl Axis {
         }
     }
 
+    /// Categories 1…n named by `names`, one tick each.
+    pub(crate) fn names(names: Vec<String>) -> Axis {
+        let n = names.len().max(1);
+        Axis {
+            span: Span {
+                lo: 0.4,
+                hi: n as f64 + 0.6,
+            },
+            major: (1..=names.len()).map(|i| i as f64).collect(),
+            minor: Vec::new(),
+            labels: Labels::Names(names),
+        }
+    }
+
     /// An axis of whole numbers (horizons, indices) with at most `max` ticks.
     pub(crate) fn integer(span: Span, max: usize) -> Axis {
         Axis {
@@ -238,6 +254,14 @@ impl Axis {
     /// The label of the tick at `v`.
     pub(crate) fn label(&self, v: f64) -> String {
         match &self.labels {
+            Labels::Names(names) => {
+                let k = v.round();
+                if (v - k).abs() < 1e-6 && k >= 1.0 {
+                    names.get(k as usize - 1).cloned().unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            }
             Labels::Integer => {
                 if (v - v.round()).abs() < 1e-6 {
                     minus(&format!("{}", v.round() as i64))

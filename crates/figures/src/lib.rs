@@ -10,6 +10,8 @@
 //! | [`gains`] | [`GainsData`] | Figure 1 of the paper: every entry of K^i_1(T) and L^i_1(T) against T |
 //! | [`costs`] | [`CostsData`] | Figure 2: the closed-loop costs J̃^i(T) against T, with J^i(x₁) of the known game |
 //! | [`singular_values`] | [`SingularValuesData`] | σₖ of the block Hankel matrix H_L around the rank cut |
+//! | [`nash_gap`] | [`NashGapData`] | the ε-Nash gap εⁱ(T) of every player against T, log scale |
+//! | [`noise`] | [`NoiseData`] | σₖ of the input-projected output Hankel matrix, the noise edge, the order, the noise level per output |
 //!
 //! ```no_run
 //! use ddgame_figures::{costs, CostsData, FigureOptions, PlayerCosts};
@@ -33,7 +35,7 @@
 //! ## Names
 //!
 //! Labels use Unicode sub- and superscripts with each player's index: K¹₁(T), L²₁(T), J̃²(T),
-//! J²(x₁). An entry of K^i_1(T) is named by the entry of the past window
+//! J²(x₁), ε¹(T). An entry of K^i_1(T) is named by the entry of the past window
 //! U₀(t) = col(u_{t−T_ini} … u_{t−1}, y_{t−T_ini} … y_{t−1}) it multiplies — all inputs oldest
 //! first, then all outputs oldest first, each vector's components in order — written as at
 //! the first stage, t = 1, where the window holds the times k = 1 − T_ini, …, 0:
@@ -54,8 +56,8 @@
 //! three decades, for costs). Values beyond are drawn as triangles at the frame's edge and
 //! counted in [`Panel::off_frame`]. [`FigureOptions::no_clip`] frames every finite value. The
 //! costs figure is logarithmic when its values span more than a factor of 20
-//! ([`Scale::Auto`], or forced by [`FigureOptions::cost_scale`]); the rank figure always is,
-//! with zeros drawn at a floor a decade below the smallest value.
+//! ([`Scale::Auto`], or forced by [`FigureOptions::cost_scale`]); the rank, noise and gap
+//! figures always are, with zeros drawn at a floor a decade below the smallest value.
 //!
 //! ## Size, resolution and text
 //!
@@ -83,6 +85,8 @@ mod error;
 mod gains;
 mod legend;
 mod marks;
+mod nash_gap;
+mod noise;
 pub mod notation;
 mod options;
 mod render;
@@ -93,6 +97,8 @@ mod text;
 pub use costs::{costs, CostsData, PlayerCosts};
 pub use error::FigureError;
 pub use gains::{gains, GainsData, PlayerGains};
+pub use nash_gap::{nash_gap, NashGapData, PlayerGap};
+pub use noise::{noise, NoiseData};
 pub use notation::WindowLayout;
 pub use options::{FigureOptions, Scale};
 pub use render::{write_atomic, Figure, Marker, Panel, Range};

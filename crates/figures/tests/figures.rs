@@ -637,6 +637,98 @@ fn zeros_sit_on_a_floor_and_long_spectra_are_cut() {
 }
 
 // ---------------------------------------------------------------------------
+// ε-Nash gap and noise
+
+fn sample_gap() -> NashGapData {
+    NashGapData {
+        horizons: horizons(30),
+        players: vec![
+            PlayerGap {
+                name: "player 1".into(),
+                gap: (1..=30)
+                    .map(|t| match t {
+                        1 => None,
+                        26.. => Some(0.0),
+                        _ => Some(10f64.powf(-(t as f64) * 0.4)),
+                    })
+                    .collect(),
+            },
+            PlayerGap {
+                name: "player 2".into(),
+                gap: (1..=30).map(|t| Some(3.0 * 0.7f64.powi(t))).collect(),
+            },
+        ],
+        tolerance: Some(1e-3),
+        selected_horizon: Some(3),
+        settled_horizon: Some(10),
+    }
+}
+
+#[test]
+fn the_nash_gap_is_logarithmic_with_zeros_at_a_floor() {
+    let data = sample_gap();
+    let fig = nash_gap(&data, &opts()).unwrap();
+    let p = &fig.panels[0];
+    assert!(p.log_y);
+    assert!(p.y.contains(3.0 * 0.7) && p.y.contains(1e-3) && p.y.contains(1e-10));
+    assert_eq!(p.markers.len(), 2);
+    for t in [
+        "ε¹(T) player 1",
+        "ε²(T) player 2",
+        "tolerance 0.001",
+        "0, drawn at 10⁻¹¹",
+    ] {
+        assert!(
+            has_text(&fig.svg, t),
+            "no {t:?} in {:?}",
+            all_text(&fig.svg)
+        );
+    }
+    let mut bad = data;
+    bad.players[1].gap.pop();
+    assert!(matches!(
+        nash_gap(&bad, &opts()),
+        Err(FigureError::InvalidData { .. })
+    ));
+}
+
+#[test]
+fn noise_diagnostics_mark_the_edge_the_order_and_the_levels() {
+    let data = NoiseData {
+        singular_values: vec![40.0, 22.0, 9.0, 0.05, 0.04, 0.035, 0.03, 0.02, 0.0],
+        depth: Some(3),
+        noise_edge: Some(0.06),
+        order: Some(3),
+        noise_levels: vec![Some(0.01), Some(0.025)],
+    };
+    let fig = noise(&data, &opts()).unwrap();
+    assert_eq!(fig.panels.len(), 2);
+    let p = &fig.panels[0];
+    assert_eq!(p.markers.len(), 1);
+    assert_eq!(p.markers[0].x, 3.5);
+    assert!(p.y.contains(0.06));
+    assert!(fig.panels[1].y.contains(0.025) && fig.panels[1].y.contains(0.0));
+    for t in [
+        "noise edge 0.06",
+        "order n = 3",
+        "y₁",
+        "y₂",
+        "0.025",
+        "L = 3",
+    ] {
+        assert!(has_text(&fig.svg, t), "no {t:?}");
+    }
+    // Without levels there is no bar panel, and a note says so.
+    let none = NoiseData {
+        noise_levels: vec![None, None],
+        ..data
+    };
+    let fig = noise(&none, &opts()).unwrap();
+    assert_eq!(fig.panels.len(), 1);
+    assert!(has_text(&fig.svg, "not estimated"));
+}
+
+// ---------------------------------------------------------------------------
 // Text, sizes and options
 
 #[test]
@@ -647,6 +739,8 @@ fn a_huge_player_name_is_cut_and_no_label_leaves_the_image() {
     g.players[0].name = huge.clone();
     let mut c = paper_costs();
     c.players[1].name = huge.clone();
+    let mut e = sample_gap();
+    e.players[0].name = huge.clone();
     let narrow = FigureOptions {
         width: Some(360),
         ..opts()
@@ -656,6 +750,7 @@ fn a_huge_player_name_is_cut_and_no_label_leaves_the_image() {
         gains(&g, &narrow).unwrap(),
         costs(&c, &opts()).unwrap(),
         costs(&c, &narrow).unwrap(),
+        nash_gap(&e, &narrow).unwrap(),
         singular_values(&paper_probes(), &narrow).unwrap(),
     ];
     assert!(
@@ -687,6 +782,7 @@ fn labels_stay_inside_at_every_default_figure() {
         gains(&sample_gains(), &opts()).unwrap(),
         costs(&paper_costs(), &opts()).unwrap(),
         singular_values(&paper_probes(), &opts()).unwrap(),
+        nash_gap(&sample_gap(), &opts()).unwrap(),
     ];
     for f in &figs {
         assert_texts_inside(f);
@@ -847,6 +943,14 @@ fn degenerate_inputs_still_draw() {
         ..zeros
     };
     singular_values(&none, &opts()).unwrap();
+    let silent = NoiseData {
+        singular_values: vec![],
+        depth: None,
+        noise_edge: None,
+        order: None,
+        noise_levels: vec![],
+    };
+    noise(&silent, &opts()).unwrap();
 }
 
 #[test]
