@@ -74,24 +74,18 @@ pub fn costs(data: &CostsData, opts: &FigureOptions) -> Result<Figure, FigureErr
     }
     let players = data.players.iter().map(|p| (p.name.as_str(), p.cost.len()));
     check_players("costs", data.horizons.len(), players)?;
-    render(&Costs { data, opts }, opts)
+    render(data, opts)
 }
 
-struct Costs<'a> {
-    data: &'a CostsData,
-    opts: &'a FigureOptions,
-}
-
-impl Costs<'_> {
+impl CostsData {
     /// The costs drawn: finite, at horizons that do not diverge.
     fn values(&self) -> Vec<Vec<Option<f64>>> {
-        self.data
-            .players
+        self.players
             .iter()
             .map(|p| {
                 p.cost
                     .iter()
-                    .zip(&self.data.divergent)
+                    .zip(&self.divergent)
                     .map(|(c, &d)| c.filter(|v| v.is_finite() && !d))
                     .collect()
             })
@@ -99,24 +93,28 @@ impl Costs<'_> {
     }
 
     fn known(&self) -> Vec<f64> {
-        self.data
-            .players
+        self.players
             .iter()
             .filter_map(|p| p.known_cost.filter(|k| k.is_finite()))
             .collect()
     }
 
     /// Whether the y axis is log10, and its frame (in exponents when log).
-    fn frame(&self, values: &[Vec<Option<f64>>], marks: &HorizonMarks) -> (bool, Span) {
-        let mut must = must_values(&self.data.horizons, values, marks);
+    fn frame(
+        &self,
+        values: &[Vec<Option<f64>>],
+        marks: &HorizonMarks,
+        opts: &FigureOptions,
+    ) -> (bool, Span) {
+        let mut must = must_values(&self.horizons, values, marks);
         must.extend(self.known());
         let all: Vec<f64> = values.iter().flatten().flatten().copied().collect();
         let linear = Framing {
             reach: REACH,
-            no_clip: self.opts.no_clip,
+            no_clip: opts.no_clip,
             log: false,
         };
-        let log = match self.opts.cost_scale {
+        let log = match opts.cost_scale {
             Scale::Linear => false,
             Scale::Log => true,
             Scale::Auto => {
@@ -151,7 +149,7 @@ impl Costs<'_> {
     }
 }
 
-impl Draw for Costs<'_> {
+impl Draw for CostsData {
     const NAME: &'static str = "costs";
 
     fn draw<DB: DrawingBackend>(
@@ -159,10 +157,10 @@ impl Draw for Costs<'_> {
         root: &DrawingArea<DB, Shift>,
         st: &Style,
     ) -> Result<Vec<Panel>, DrawError<DB>> {
-        let d = self.data;
+        let d = self;
         let marks = HorizonMarks::new(d.selected_horizon, d.settled_horizon);
         let values = self.values();
-        let (log, y) = self.frame(&values, &marks);
+        let (log, y) = self.frame(&values, &marks, &st.opts);
         let to_axis = |v: f64| -> Option<f64> {
             if log {
                 (v > 0.0).then(|| v.log10())

@@ -53,7 +53,7 @@ const REACH: f64 = 10.0;
 /// Default size 640 × (150 + 230 N) px for N players.
 pub fn gains(data: &GainsData, opts: &FigureOptions) -> Result<Figure, FigureError> {
     validate(data)?;
-    render(&Gains { data, opts }, opts)
+    render(data, opts)
 }
 
 fn validate(d: &GainsData) -> Result<(), FigureError> {
@@ -102,11 +102,6 @@ fn validate(d: &GainsData) -> Result<(), FigureError> {
 /// One curve of a chart: (row, column) of the entry, and its values along the horizons.
 type Curve = ((usize, usize), Vec<Option<f64>>);
 
-struct Gains<'a> {
-    data: &'a GainsData,
-    opts: &'a FigureOptions,
-}
-
 /// The curve of entry (r, c) of a player's K: coloured by c, dashed by r.
 fn k_style(r: usize, c: usize) -> (RGBColor, crate::style::Dash) {
     (
@@ -115,11 +110,11 @@ fn k_style(r: usize, c: usize) -> (RGBColor, crate::style::Dash) {
     )
 }
 
-impl Draw for Gains<'_> {
+impl Draw for GainsData {
     const NAME: &'static str = "gains";
 
     fn default_height(&self) -> u32 {
-        150 + 230 * self.data.players.len() as u32
+        150 + 230 * self.players.len() as u32
     }
 
     fn draw<DB: DrawingBackend>(
@@ -127,7 +122,7 @@ impl Draw for Gains<'_> {
         root: &DrawingArea<DB, Shift>,
         st: &Style,
     ) -> Result<Vec<Panel>, DrawError<DB>> {
-        let d = self.data;
+        let d = self;
         let marks = HorizonMarks::new(d.selected_horizon, d.settled_horizon);
         let labels = d.window.labels();
         let max_m = d.window.inputs.iter().copied().max().unwrap_or(1);
@@ -154,7 +149,7 @@ impl Draw for Gains<'_> {
         let x_span = horizon_span(d.horizons.iter().copied().chain(marks.horizons()));
         let framing = Framing {
             reach: REACH,
-            no_clip: self.opts.no_clip,
+            no_clip: st.opts.no_clip,
             log: false,
         };
         let frames: Vec<(Span, Span)> = all

@@ -50,14 +50,10 @@ pub fn nash_gap(data: &NashGapData, opts: &FigureOptions) -> Result<Figure, Figu
     check_horizons("ε-Nash gap", &data.horizons)?;
     let players = data.players.iter().map(|p| (p.name.as_str(), p.gap.len()));
     check_players("ε-Nash gap", data.horizons.len(), players)?;
-    render(&NashGap { data }, opts)
+    render(data, opts)
 }
 
-struct NashGap<'a> {
-    data: &'a NashGapData,
-}
-
-impl Draw for NashGap<'_> {
+impl Draw for NashGapData {
     const NAME: &'static str = "ε-Nash gap";
 
     fn draw<DB: DrawingBackend>(
@@ -65,7 +61,7 @@ impl Draw for NashGap<'_> {
         root: &DrawingArea<DB, Shift>,
         st: &Style,
     ) -> Result<Vec<Panel>, DrawError<DB>> {
-        let d = self.data;
+        let d = self;
         let marks = HorizonMarks::new(d.selected_horizon, d.settled_horizon);
         // Present values; NaN counts as missing, anything ≤ 0 (or subnormal) goes to the floor.
         let values: Vec<Vec<Option<f64>>> = d

@@ -50,14 +50,10 @@ pub fn noise(data: &NoiseData, opts: &FigureOptions) -> Result<Figure, FigureErr
             "noise levels must be finite and ≥ 0 (None where not estimated)",
         ));
     }
-    render(&Noise { data }, opts)
+    render(data, opts)
 }
 
-struct Noise<'a> {
-    data: &'a NoiseData,
-}
-
-impl Draw for Noise<'_> {
+impl Draw for NoiseData {
     const NAME: &'static str = "noise";
 
     fn draw<DB: DrawingBackend>(
@@ -65,7 +61,7 @@ impl Draw for Noise<'_> {
         root: &DrawingArea<DB, Shift>,
         st: &Style,
     ) -> Result<Vec<Panel>, DrawError<DB>> {
-        let d = self.data;
+        let d = self;
         let n = d.singular_values.len();
         let shown = shown_values(n, d.order.unwrap_or(0));
         let sigma = &d.singular_values[..shown];

@@ -69,13 +69,15 @@ impl Role {
 /// has.
 pub(crate) const MAX_NAME_CHARS: usize = 40;
 
-/// Lengths in px scaled to the backend's pixels, and text styles.
+/// Lengths in px scaled to the backend's pixels, text styles, and the options drawn with.
 #[derive(Clone, Debug)]
 pub(crate) struct Style {
     /// Backend pixels per px: 1 for the SVG, dpi / 96 for the PNG.
     pub scale: f64,
     /// The body text's em in px.
     pub font: f64,
+    /// The options the figure is drawn with.
+    pub opts: FigureOptions,
 }
 
 impl Style {
@@ -83,6 +85,7 @@ impl Style {
         Style {
             scale,
             font: opts.font_size,
+            opts: opts.clone(),
         }
     }
 
