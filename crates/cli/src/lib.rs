@@ -11,11 +11,11 @@
 //!
 //! The binary is a thin `main` over this library: [`commands`] holds the subcommands and the
 //! result documents they print (plain serde types, also used by `ddgame show` and the fuzz
-//! targets), [`output`] the JSON and bounded bincode writers, [`plot`] the figures.
+//! targets), [`output`] the JSON and bounded bincode writers; the figures come from
+//! `ddgame-figures`, through [`commands::plots`].
 
 #![warn(missing_docs)]
 
 pub mod commands;
 pub mod error;
 pub mod output;
-pub mod plot;

@@ -27,6 +27,9 @@ pub struct CheckArgs {
     #[command(flatten)]
     /// Where the result goes.
     pub out: OutputArgs,
+    #[command(flatten)]
+    /// How the figure is drawn.
+    pub figure: super::plots::FigureArgs,
 }
 
 /// One probed depth, as printed.
@@ -95,7 +98,7 @@ pub fn run(a: CheckArgs, quiet: bool) -> Result<(), CliError> {
         }
     }
     if let Some(dir) = &a.plot {
-        super::plots::singular_values(dir, &report)?;
+        super::plots::singular_values(dir, &report, &game, &a.data, &a.figure)?;
     }
     a.out.emit("check", &doc)
 }

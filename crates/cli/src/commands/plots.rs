@@ -1,108 +1,237 @@
-//! Figures from results, through the plotting module.
+//! Figures from results: the figure flags shared by `check --plot`, `sweep --plot` and
+//! `report`, and the adapter from their documents to `ddgame-figures`' plain-data inputs.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use ddgame_hankel::RankReport;
+use clap::Args;
+use ddgame_figures as fig;
+use ddgame_figures::{FigureError, FigureOptions, Scale};
+use ddgame_hankel::{columns, hankel_transposed, RankReport, RowLayout};
 
+use super::DataArgs;
 use crate::error::CliError;
-use crate::plot;
 
-/// The singular values of a probed H_L around its rank cut.
+/// How figures are drawn: shared by `check --plot`, `sweep --plot` and `report`.
+#[derive(Args, Debug, Clone)]
+#[command(next_help_heading = "Figures")]
+pub struct FigureArgs {
+    /// Figure width in px (the SVG's size; the PNG has width × dpi / 96 pixels) [default: 640]
+    #[arg(long, value_name = "PX")]
+    pub figure_width: Option<u32>,
+    /// Figure height in px [default: each figure's own]
+    #[arg(long, value_name = "PX")]
+    pub figure_height: Option<u32>,
+    /// Resolution of the PNG in dots per inch (scales the raster, not the layout).
+    #[arg(long, value_name = "DPI", default_value_t = FigureOptions::default().dpi)]
+    pub dpi: f64,
+    /// Size of the figures' body text in px (tick labels 0.9 of it, notes 0.85).
+    #[arg(long, value_name = "PX", default_value_t = FigureOptions::default().font_size)]
+    pub font_size: f64,
+    /// y scale of the costs figure: log when the framed costs span more than a factor of 20
+    /// (auto), or always linear or log.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub cost_scale: CostScale,
+    /// Frame every finite value instead of the values from the first marked horizon on (and
+    /// earlier ones within reach).
+    #[arg(long)]
+    pub no_clip: bool,
+    /// Depth L of the singular-value figure [default: lag + 1, the depth that decides the order]
+    #[arg(long, value_name = "L")]
+    pub sv_depth: Option<usize>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+/// `--cost-scale`.
+pub enum CostScale {
+    /// Log when the costs span more than a factor of 20.
+    Auto,
+    /// Linear.
+    Linear,
+    /// Logarithmic.
+    Log,
+}
+
+impl FigureArgs {
+    /// The drawing options these flags ask for.
+    pub fn options(&self) -> FigureOptions {
+        FigureOptions {
+            width: self.figure_width,
+            height: self.figure_height,
+            dpi: self.dpi,
+            font_size: self.font_size,
+            cost_scale: match self.cost_scale {
+                CostScale::Auto => Scale::Auto,
+                CostScale::Linear => Scale::Linear,
+                CostScale::Log => Scale::Log,
+            },
+            no_clip: self.no_clip,
+        }
+    }
+}
+
+/// A figure error as the command line reports it, naming the flag for a bad option.
+fn figure_error(e: FigureError) -> CliError {
+    match e {
+        FigureError::InvalidOptions { field, message } => {
+            let flag = match field {
+                "width" => "--figure-width",
+                "height" => "--figure-height",
+                "dpi" => "--dpi",
+                "font_size" => "--font-size",
+                other => other,
+            };
+            CliError::input(format!("{flag} {message}"))
+        }
+        FigureError::Draw { .. } | FigureError::Font => CliError::numerical(e.to_string()),
+        e => CliError::input(e.to_string()),
+    }
+}
+
+fn create_dir(dir: &Path) -> Result<(), CliError> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::input(format!("--plot {}: {e}", dir.display())))
+}
+
+/// The singular values of H_L at the depth that decides the order (lag + 1), or at
+/// `--sv-depth`, computed here when the rank test did not probe it.
 pub fn singular_values(
     dir: &Path,
     report: &RankReport,
-) -> Result<Vec<std::path::PathBuf>, CliError> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| CliError::input(format!("--plot {}: {e}", dir.display())))?;
-    // The deepest probe with a genuine cut (rank below both dimensions) shows the gap; a
-    // full-rank probe has none to show.
-    let probe = report
+    game: &ddgame_game::Game,
+    data: &DataArgs,
+    args: &FigureArgs,
+) -> Result<Vec<PathBuf>, CliError> {
+    create_dir(dir)?;
+    let mut probes: Vec<fig::Probe> = report
         .probes
         .iter()
-        .filter(|p| p.rank < p.rows.min(p.columns))
-        .max_by_key(|p| p.depth)
-        .or_else(|| report.probes.last())
-        .ok_or_else(|| CliError::input("no rank probe to plot"))?;
-    let fig = plot::SingularValuesPlot {
-        depth: probe.depth,
-        sigma: probe.singular_values.clone(),
-        rank: probe.rank,
-        threshold: probe.info.threshold,
-        expected_rank: probe.expected,
+        .map(|p| fig::Probe {
+            depth: p.depth,
+            singular_values: p.singular_values.clone(),
+            rank: p.rank,
+            threshold: p.info.threshold,
+            expected_rank: p.expected,
+        })
+        .collect();
+    if let Some(depth) = args.sv_depth {
+        if !probes.iter().any(|p| p.depth == depth) {
+            probes.push(probe(game, report, data, depth)?);
+        }
+    }
+    let input = fig::SingularValuesData {
+        probes,
+        lag: report.lag,
+        depth: args.sv_depth,
     };
-    plot::singular_values_figure(&dir.join("singular_values"), &fig)
-        .map_err(|e| CliError::input(e.to_string()))
+    fig::singular_values(&input, &args.options())
+        .and_then(|f| f.write(&dir.join("singular_values")))
+        .map_err(figure_error)
 }
 
-/// Figure 1 (gains against T, one panel per player) and Figure 2 (costs against T).
+/// The singular values and the rank of H_L at `depth`, as the rank test would find them.
+fn probe(
+    game: &ddgame_game::Game,
+    report: &RankReport,
+    data: &DataArgs,
+    depth: usize,
+) -> Result<fig::Probe, CliError> {
+    let opts = data.rank_options()?;
+    let (m, p) = (game.m(), game.p());
+    let cols = columns(&game.data, depth);
+    let rows = (m + p) * depth;
+    if depth == 0 || cols == 0 {
+        return Err(CliError::input(format!(
+            "--sv-depth {depth}: H_L has no columns at this depth (the data hold {} samples)",
+            game.data.iter().map(|w| w.len()).max().unwrap_or(0)
+        )));
+    }
+    if rows as u128 * cols as u128 > opts.max_elements as u128 {
+        return Err(CliError::input(format!(
+            "--sv-depth {depth}: H_L would hold {} f64 elements, more than --max-elements {}",
+            rows as u128 * cols as u128,
+            opts.max_elements
+        )));
+    }
+    let h = hankel_transposed(&game.data, depth, RowLayout::PastFuture { t_ini: depth });
+    let sigma = ddgame_pinv::singular_values(h.as_ref())
+        .map_err(|e| CliError::numerical(format!("--sv-depth {depth}: {e}")))?;
+    let info = ddgame_pinv::rank_of_singular_values(&sigma, rows, cols, opts.tol);
+    Ok(fig::Probe {
+        depth,
+        rank: info.rank,
+        threshold: info.threshold,
+        expected_rank: Some(m * depth + report.order),
+        singular_values: sigma,
+    })
+}
+
+/// Figure 1 (gains against T, one row per player) and Figure 2 (costs against T).
 pub fn sweep_figures(
     dir: &Path,
     game: &ddgame_game::Game,
     doc: &crate::commands::sweep::SweepDoc,
-) -> Result<Vec<std::path::PathBuf>, CliError> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| CliError::input(format!("--plot {}: {e}", dir.display())))?;
+    args: &FigureArgs,
+) -> Result<Vec<PathBuf>, CliError> {
+    create_dir(dir)?;
+    let opts = args.options();
     let horizons: Vec<usize> = doc.horizons.iter().map(|h| h.horizon).collect();
     let offsets = game.input_offsets();
-    let d0 = doc
-        .horizons
-        .first()
-        .map(|h| h.k1.first().map(Vec::len).unwrap_or(0))
-        .unwrap_or(0);
-    let panels: Vec<plot::GainPanel> = game
+    let window = fig::WindowLayout {
+        t_ini: game.t_ini,
+        inputs: game.players.iter().map(|p| p.inputs).collect(),
+        outputs: game.p(),
+    };
+    let players = game
         .players
         .iter()
         .enumerate()
         .map(|(i, pl)| {
             let rows = offsets[i]..offsets[i] + pl.inputs;
-            let mut k_components = Vec::new();
-            let mut k_labels = Vec::new();
-            let mut l_components = Vec::new();
-            let mut l_labels = Vec::new();
-            for r in rows.clone() {
-                for c in 0..d0 {
-                    k_components.push(doc.horizons.iter().map(|h| h.k1[r][c]).collect());
-                    k_labels.push(if pl.inputs == 1 {
-                        format!("K[{}]", c + 1)
-                    } else {
-                        format!("K[{},{}]", r - offsets[i] + 1, c + 1)
-                    });
-                }
-                l_components.push(doc.horizons.iter().map(|h| h.l1[r]).collect());
-                l_labels.push(if pl.inputs == 1 {
-                    "L".to_string()
-                } else {
-                    format!("L[{}]", r - offsets[i] + 1)
-                });
-            }
-            plot::GainPanel {
-                player: pl.name.clone(),
-                horizons: horizons.clone(),
-                k_components,
-                k_labels,
-                l_components,
-                l_labels,
-                selected_horizon: doc.selected_horizon,
+            fig::PlayerGains {
+                name: pl.name.clone(),
+                k: doc
+                    .horizons
+                    .iter()
+                    .map(|h| h.k1[rows.clone()].to_vec())
+                    .collect(),
+                l: doc
+                    .horizons
+                    .iter()
+                    .map(|h| h.l1[rows.clone()].to_vec())
+                    .collect(),
             }
         })
         .collect();
-    let mut written = plot::gains_figure(&dir.join("gains"), &panels)
-        .map_err(|e| CliError::input(e.to_string()))?;
-    let series: Vec<plot::CostSeries> = game
-        .players
-        .iter()
-        .enumerate()
-        .map(|(i, pl)| plot::CostSeries {
-            player: pl.name.clone(),
-            horizons: horizons.clone(),
-            cost: doc.horizons.iter().map(|h| h.closed_loop_cost[i]).collect(),
-            divergent: doc.horizons.iter().map(|h| h.divergent).collect(),
-            known_cost: doc.known_cost.as_ref().map(|k| k[i]),
-        })
-        .collect();
+    let gains = fig::GainsData {
+        horizons: horizons.clone(),
+        window,
+        players,
+        selected_horizon: doc.selected_horizon,
+        settled_horizon: doc.settled_horizon,
+    };
+    let mut written = fig::gains(&gains, &opts)
+        .and_then(|f| f.write(&dir.join("gains")))
+        .map_err(figure_error)?;
+    let costs = fig::CostsData {
+        horizons,
+        players: game
+            .players
+            .iter()
+            .enumerate()
+            .map(|(i, pl)| fig::PlayerCosts {
+                name: pl.name.clone(),
+                cost: doc.horizons.iter().map(|h| h.closed_loop_cost[i]).collect(),
+                known_cost: doc.known_cost.as_ref().map(|k| k[i]),
+            })
+            .collect(),
+        divergent: doc.horizons.iter().map(|h| h.divergent).collect(),
+        selected_horizon: doc.selected_horizon,
+        settled_horizon: doc.settled_horizon,
+    };
     written.extend(
-        plot::costs_figure(&dir.join("costs"), &series)
-            .map_err(|e| CliError::input(e.to_string()))?,
+        fig::costs(&costs, &opts)
+            .and_then(|f| f.write(&dir.join("costs")))
+            .map_err(figure_error)?,
     );
     Ok(written)
 }

@@ -28,6 +28,9 @@ pub struct ReportArgs {
     #[command(flatten)]
     /// How the data are judged.
     pub data: DataArgs,
+    #[command(flatten)]
+    /// How the figures are drawn.
+    pub figure: super::plots::FigureArgs,
 }
 
 /// report.json: the check and the sweep together.
@@ -46,8 +49,10 @@ pub fn run(a: ReportArgs, quiet: bool) -> Result<(), CliError> {
     let sweep_doc = sweep::compute(&game, a.t_max, &a.settings, &a.data, quiet)?;
     std::fs::create_dir_all(&a.out_dir)
         .map_err(|e| CliError::input(format!("--out-dir {}: {e}", a.out_dir.display())))?;
-    let mut written = super::plots::sweep_figures(&a.out_dir, &game, &sweep_doc)?;
-    written.extend(super::plots::singular_values(&a.out_dir, &rank)?);
+    let mut written = super::plots::sweep_figures(&a.out_dir, &game, &sweep_doc, &a.figure)?;
+    written.extend(super::plots::singular_values(
+        &a.out_dir, &rank, &game, &a.data, &a.figure,
+    )?);
     let doc = ReportDoc {
         check: check_doc,
         sweep: sweep_doc,

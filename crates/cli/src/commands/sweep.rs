@@ -33,6 +33,9 @@ pub struct SweepArgs {
     #[command(flatten)]
     /// Where the result goes.
     pub out: OutputArgs,
+    #[command(flatten)]
+    /// How the figures are drawn.
+    pub figure: super::plots::FigureArgs,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -202,7 +205,7 @@ pub fn run(a: SweepArgs, quiet: bool) -> Result<(), CliError> {
     let game = load(&a.file)?;
     let doc = compute(&game, a.t_max, &a.settings, &a.data, quiet)?;
     if let Some(dir) = &a.plot {
-        super::plots::sweep_figures(dir, &game, &doc)?;
+        super::plots::sweep_figures(dir, &game, &doc, &a.figure)?;
     }
     a.out.emit("sweep", &doc)
 }
