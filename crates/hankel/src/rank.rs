@@ -91,6 +91,24 @@ pub struct RankReport {
 /// A rank gap σ_r/σ_{r+1} below this makes a rank decision fragile, and is warned about.
 pub const FRAGILE_GAP: f64 = 1e3;
 
+impl DepthRank {
+    /// The rank of H_L at `depth` with the singular values that decide it (one SVD of the
+    /// (m + p)L × columns matrix, refused beyond `opts.max_elements`).
+    pub fn probe(
+        data: &[Trajectory],
+        depth: usize,
+        opts: &RankOptions,
+    ) -> Result<DepthRank, HankelError> {
+        if data.is_empty() || depth == 0 || columns(data, depth) == 0 {
+            return Err(HankelError::Argument(format!(
+                "depth {depth}: H_L has no columns (the longest trajectory has {} samples)",
+                data.iter().map(Trajectory::len).max().unwrap_or(0)
+            )));
+        }
+        probe(data, depth, opts)
+    }
+}
+
 fn probe(data: &[Trajectory], depth: usize, opts: &RankOptions) -> Result<DepthRank, HankelError> {
     let m = data[0].u.ncols();
     let p = data[0].y.ncols();

@@ -22,6 +22,9 @@ pub struct CheckArgs {
     #[command(flatten)]
     /// Where the result goes.
     pub out: OutputArgs,
+    #[command(flatten)]
+    /// How the figure is drawn.
+    pub figure: super::plots::FigureArgs,
 }
 
 /// Runs `check`.
@@ -34,7 +37,7 @@ pub fn run(a: CheckArgs, quiet: bool) -> Result<(), CliError> {
         }
     }
     if let Some(dir) = &a.plot {
-        super::plots::singular_values(dir, &report)?;
+        super::plots::singular_values(dir, &report, &game, &a.opts.data, &a.figure)?;
     }
     a.out.emit("check", &doc)
 }

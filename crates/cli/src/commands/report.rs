@@ -20,6 +20,9 @@ pub struct ReportArgs {
     /// Folder for report.json and the figures (created if missing).
     #[arg(long, value_name = "DIR", default_value = "out")]
     pub out_dir: PathBuf,
+    #[command(flatten)]
+    /// How the figures are drawn.
+    pub figure: super::plots::FigureArgs,
 }
 
 /// Runs `report`.
@@ -31,8 +34,14 @@ pub fn run(a: ReportArgs, quiet: bool) -> Result<(), CliError> {
         })?;
     std::fs::create_dir_all(&a.out_dir)
         .map_err(|e| CliError::input(format!("--out-dir {}: {e}", a.out_dir.display())))?;
-    let mut written = super::plots::sweep_figures(&a.out_dir, &game, &doc.sweep)?;
-    written.extend(super::plots::singular_values(&a.out_dir, &rank)?);
+    let mut written = super::plots::sweep_figures(&a.out_dir, &game, &doc.sweep, &a.figure)?;
+    written.extend(super::plots::singular_values(
+        &a.out_dir,
+        &rank,
+        &game,
+        &a.opts.data,
+        &a.figure,
+    )?);
     let json = a.out_dir.join("report.json");
     crate::output::emit("report", &doc, Some(&json), crate::output::Format::Json)?;
     written.insert(0, json);

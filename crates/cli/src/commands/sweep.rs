@@ -24,6 +24,9 @@ pub struct SweepArgs {
     #[command(flatten)]
     /// Where the result goes.
     pub out: OutputArgs,
+    #[command(flatten)]
+    /// How the figures are drawn.
+    pub figure: super::plots::FigureArgs,
 }
 
 /// The sweep of `opts` on `game`, with a progress bar on a terminal for the backward method;
@@ -69,7 +72,7 @@ pub fn run(a: SweepArgs, quiet: bool) -> Result<(), CliError> {
     let game = load(&a.file)?;
     let doc = compute(&game, &a.opts, quiet)?;
     if let Some(dir) = &a.plot {
-        super::plots::sweep_figures(dir, &game, &doc)?;
+        super::plots::sweep_figures(dir, &game, &doc, &a.figure)?;
     }
     a.out.emit("sweep", &doc)
 }
