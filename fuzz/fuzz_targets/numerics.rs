@@ -277,6 +277,7 @@ fuzz_target!(|case: Case| {
         },
         max_elements: 1 << (8 + case.budget % 10),
         max_depth: (case.budget >= 128).then_some(t_ini + horizon + 1),
+        ..RankOptions::default()
     };
     let max_condition = if case.condition >= 128 {
         1e12

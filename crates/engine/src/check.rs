@@ -1,7 +1,7 @@
 //! `check`: what the data say (Assumption 1) and whether the initial data fit them.
 
 use ddgame_game::Game;
-use ddgame_hankel::{Predictors, RankReport};
+use ddgame_hankel::{noise_report, EstimateDoc, InitialAssessment, NoiseReport, RankReport};
 use serde::{Deserialize, Serialize};
 
 use crate::{DataOptions, Error};
@@ -18,6 +18,10 @@ pub struct CheckOptions {
     /// Deepest L probed for t_limit.
     #[cfg_attr(feature = "clap", arg(long, value_name = "L"))]
     pub l_max: Option<usize>,
+    /// Search t_limit as deep as the columns allow, whatever a probe costs (by default a probe
+    /// may cost 2e9 flops, and t_limit is a lower bound beyond that).
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub full_t_limit: bool,
 }
 
 /// One probed depth, as printed.
@@ -74,6 +78,14 @@ pub struct CheckDoc {
     pub probes: Vec<ProbeDoc>,
     /// Things worth a look.
     pub warnings: Vec<String>,
+    /// The noise of the outputs (σ̂ per output, SNR) and, for noisy data, the order's evidence
+    /// against the noise edge.
+    pub noise: NoiseReport,
+    /// The initial window's residual off the behavior in units of the noise, and what the
+    /// data-driven commands do with it.
+    pub initial: InitialAssessment,
+    /// How `solve` and `sweep` would estimate the predictors with these options.
+    pub estimate: EstimateDoc,
 }
 
 /// The `check` document and the rank report behind it (its singular values feed the figures).
@@ -81,21 +93,78 @@ pub fn check(game: &Game, opts: &CheckOptions) -> Result<(CheckDoc, RankReport),
     let data = &opts.data;
     let mut rank_opts = data.rank_options()?;
     rank_opts.max_depth = opts.l_max;
-    let report = RankReport::analyze(&game.data, game.t_ini, &rank_opts)?;
-    let basis = Predictors::new(&game.data, game.t_ini, 1, &rank_opts)?;
-    let initial = basis.check_initial(game.initial.stacked().as_ref(), data.initial_tol);
-    let mut warnings = report.warnings.clone();
-    if !initial.consistent {
-        warnings.push(format!(
-            "the initial data lie off the behavior of the offline data: relative residual {:.3e} > {:.1e}",
-            initial.residual, initial.tolerance
+    if opts.full_t_limit {
+        rank_opts.probe_flops = None;
+    }
+    if game.data.is_empty() {
+        return Err(Error::input(
+            "data: at least one offline trajectory is needed",
         ));
+    }
+    let noise = noise_report(&game.data)?;
+    let report = if noise.exact || rank_opts.tol != ddgame_hankel::Tolerance::Default {
+        RankReport::analyze(&game.data, game.t_ini, &rank_opts)?
+    } else {
+        RankReport::analyze_noisy(&game.data, game.t_ini, &rank_opts, &noise)?
+    };
+    let mut warnings = report.warnings.clone();
+    // The window is judged against the behavior the solvers would use; where they cannot run
+    // (T_ini below the lag, say: reported above), against the data's own past block.
+    let (initial, estimate) = match data.prepare(game, 1, "check") {
+        Ok(prep) => {
+            warnings.extend(prep.estimate.warnings.iter().cloned());
+            (prep.initial, prep.estimate.doc())
+        }
+        Err(e) => {
+            warnings.push(format!(
+                "solve and sweep would refuse these data: {}",
+                e.message
+            ));
+            let past = (!noise.exact).then(|| game.t_ini * game.m() + report.order);
+            let pred = ddgame_hankel::Predictors::with_past_rank(
+                &game.data, game.t_ini, 1, &rank_opts, past,
+            )?;
+            let z = game.initial.stacked();
+            let initial = pred.assess_initial(z.as_ref(), &noise, data.initial_tol);
+            let estimate = EstimateDoc {
+                estimator: ddgame_hankel::Estimator::Cut,
+                order: report.order,
+                lag: report.lag,
+                noise: noise.clone(),
+                model: None,
+                warnings: Vec::new(),
+            };
+            (initial, estimate)
+        }
+    };
+    match initial.verdict {
+        ddgame_hankel::InitialVerdict::Inconsistent => warnings.push(format!(
+            "the initial data lie off the behavior of the offline data: relative residual {:.3e} > {:.1e}{}",
+            initial.residual,
+            initial.tolerance,
+            initial
+                .noise_units
+                .map(|u| format!(" ({u:.1} noise standard deviations)"))
+                .unwrap_or_default()
+        )),
+        ddgame_hankel::InitialVerdict::Rounding | ddgame_hankel::InitialVerdict::Noise => {
+            warnings.push(format!(
+                "the initial window is off the behavior by a relative {:.3e}{}, which {} explains: it is projected onto the behavior along the outputs",
+                initial.residual,
+                initial
+                    .noise_units
+                    .map(|u| format!(" ({u:.1} noise standard deviations)"))
+                    .unwrap_or_default(),
+                if initial.verdict == ddgame_hankel::InitialVerdict::Noise { "the noise of the record" } else { "rounding" }
+            ))
+        }
+        ddgame_hankel::InitialVerdict::Consistent => {}
     }
     let doc = CheckDoc {
         order: report.order,
         lag: report.lag,
         t_limit: report.t_limit,
-        initial_consistent: initial.consistent,
+        initial_consistent: initial.accepted(),
         initial_residual: initial.residual,
         initial_tolerance: initial.tolerance,
         t_ini: game.t_ini,
@@ -120,6 +189,9 @@ pub fn check(game: &Game, opts: &CheckOptions) -> Result<(CheckDoc, RankReport),
             })
             .collect(),
         warnings,
+        noise,
+        estimate,
+        initial,
     };
     Ok((doc, report))
 }

@@ -25,6 +25,7 @@
 
 mod check;
 mod error;
+mod evaluate;
 mod known;
 mod options;
 mod play;
@@ -35,6 +36,7 @@ mod sweep;
 
 pub use check::{check, CheckDoc, CheckOptions, ProbeDoc};
 pub use error::{Error, ErrorKind};
+pub use evaluate::{true_system, TrueHorizon, TrueSystemDoc};
 pub use known::{known, KnownDoc, KnownOptions};
 pub use options::{non_negative, positive, DataOptions, DEFAULT_INITIAL_TOL, DEFAULT_MAX_ELEMENTS};
 pub use play::{play, PlayOptions};

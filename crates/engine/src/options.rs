@@ -1,7 +1,9 @@
 //! The options every data-driven command shares, and the checks of single values.
 
 use ddgame_game::Game;
-use ddgame_hankel::{Predictors, RankOptions, Tolerance};
+use ddgame_hankel::{
+    Estimate, EstimateOptions, Estimator, InitialAssessment, InitialVerdict, RankOptions, Tolerance,
+};
 use faer::Col;
 use serde::{Deserialize, Serialize};
 
@@ -50,6 +52,26 @@ pub struct DataOptions {
         arg(long, value_name = "N", default_value_t = DEFAULT_MAX_ELEMENTS)
     )]
     pub max_elements: usize,
+    /// How the predictors G_t are estimated: auto (cut for exact data, ident for noisy data),
+    /// cut, ls, bcls, iv or ident (docs/noisy-data.md says which to choose when).
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "auto"))]
+    pub estimator: Estimator,
+    /// Judge the initial window by --initial-tol alone, as for exact data: a residual above it
+    /// is refused (or projected with --project-initial) even where rounding or the noise of
+    /// the record explain it.
+    #[cfg_attr(feature = "clap", arg(long))]
+    pub strict_initial: bool,
+}
+
+/// The predictors and the initial window a data-driven command plays from.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    /// The predictors and the evidence behind them.
+    pub estimate: Estimate,
+    /// col(u_ini, y_ini) as the solvers use it (projected where the assessment says so).
+    pub z0: Col<f64>,
+    /// What the initial window's residual was, and what was done with it.
+    pub initial: InitialAssessment,
 }
 
 impl Default for DataOptions {
@@ -60,6 +82,8 @@ impl Default for DataOptions {
             initial_tol: DEFAULT_INITIAL_TOL,
             project_initial: false,
             max_elements: DEFAULT_MAX_ELEMENTS,
+            estimator: Estimator::Auto,
+            strict_initial: false,
         }
     }
 }
@@ -90,24 +114,63 @@ impl DataOptions {
         Ok(RankOptions {
             tol,
             max_elements: self.max_elements,
-            max_depth: None,
+            ..RankOptions::default()
         })
     }
 
-    /// The initial window as the solvers use it: as given when consistent, projected when
-    /// asked, an error otherwise. Returns the window and its relative residual.
-    pub fn initial_window(&self, game: &Game, pred: &Predictors) -> Result<(Col<f64>, f64), Error> {
+    /// The predictors for horizons up to `t_max` and the initial window judged against them;
+    /// `arg` names the option that asked for the horizon (e.g. `--horizon 50`).
+    pub fn prepare(&self, game: &Game, t_max: usize, arg: &str) -> Result<Prepared, Error> {
+        let opts = EstimateOptions {
+            rank: self.rank_options()?,
+            estimator: self.estimator,
+        };
+        let estimate = ddgame_hankel::estimate(&game.data, game.t_ini, t_max, &opts)
+            .map_err(|e| Error::from(e).prefixed(arg))?;
+        let (z0, initial) = self.initial_window(game, &estimate)?;
+        Ok(Prepared {
+            estimate,
+            z0,
+            initial,
+        })
+    }
+
+    /// The initial window as the solvers use it: as given when its residual off the behavior is
+    /// within --initial-tol; projected along the outputs when rounding (a relative residual up
+    /// to 1e-4) or the noise of the record (a χ² test) explain it; refused otherwise, unless
+    /// --project-initial. With --strict-initial only --initial-tol decides.
+    pub fn initial_window(
+        &self,
+        game: &Game,
+        est: &Estimate,
+    ) -> Result<(Col<f64>, InitialAssessment), Error> {
+        let pred = &est.predictors;
         let z = game.initial.stacked();
-        let check = pred.check_initial(z.as_ref(), self.initial_tol);
-        if check.consistent {
-            Ok((z, check.residual))
-        } else if self.project_initial {
-            Ok((pred.project(z.as_ref()), check.residual))
-        } else {
-            Err(Error::input(format!(
-                "initial: col(u_ini, y_ini) lies off the behavior of the offline data (relative residual {:.3e} > --initial-tol {:.1e}); check the initial data, or pass --project-initial to project them",
-                check.residual, check.tolerance
-            )))
+        let mut a = pred.assess_initial(z.as_ref(), &est.noise, self.initial_tol);
+        if self.strict_initial && a.verdict != InitialVerdict::Consistent {
+            a.verdict = InitialVerdict::Inconsistent;
+        }
+        match a.verdict {
+            InitialVerdict::Consistent => Ok((z, a)),
+            InitialVerdict::Rounding | InitialVerdict::Noise => {
+                Ok((pred.project_outputs(z.as_ref(), &est.noise), a))
+            }
+            InitialVerdict::Inconsistent if self.project_initial => {
+                Ok((pred.project(z.as_ref()), a))
+            }
+            InitialVerdict::Inconsistent => {
+                let noise = match (a.noise_units, a.threshold) {
+                    (Some(units), Some(t)) => format!(
+                        "; that is {units:.1} noise standard deviations, beyond the {:.1} that the record's noise explains",
+                        t.sqrt()
+                    ),
+                    _ => String::new(),
+                };
+                Err(Error::input(format!(
+                    "initial: col(u_ini, y_ini) lies off the behavior of the offline data (relative residual {:.3e} > --initial-tol {:.1e}{noise}); check the initial data, or pass --project-initial to project them",
+                    a.residual, a.tolerance
+                )))
+            }
         }
     }
 

@@ -1,7 +1,6 @@
 //! `play`: receding-horizon play with one horizon per player (Theorem 4).
 
 use ddgame_game::Game;
-use ddgame_hankel::predictors_for_horizon;
 use ddgame_horizon::{play as run_play, Play};
 use serde::{Deserialize, Serialize};
 
@@ -67,15 +66,13 @@ pub fn play(game: &Game, opts: &PlayOptions) -> Result<Play, Error> {
     if opts.horizons.contains(&0) {
         return Err(Error::input("--horizons: every horizon must be at least 1"));
     }
-    let rank_opts = opts.data.rank_options()?;
-    let (pred, _) =
-        predictors_for_horizon(&game.data, game.t_ini, t_max, &rank_opts).map_err(|e| {
-            let listed: Vec<String> = opts.horizons.iter().map(|t| t.to_string()).collect();
-            Error::from(e).prefixed(&format!("--horizons {}", listed.join(",")))
-        })?;
-    let (z0, _) = opts.data.initial_window(game, &pred)?;
+    let listed: Vec<String> = opts.horizons.iter().map(|t| t.to_string()).collect();
+    let prep = opts
+        .data
+        .prepare(game, t_max, &format!("--horizons {}", listed.join(",")))?;
+    let (pred, z0) = (&prep.estimate.predictors, &prep.z0);
     let mut result = run_play(
-        &pred,
+        pred,
         game.costs(),
         z0.as_ref(),
         &opts.horizons,

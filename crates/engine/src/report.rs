@@ -55,7 +55,7 @@ pub fn report(
         game,
         &CheckOptions {
             data: opts.data.clone(),
-            l_max: None,
+            ..Default::default()
         },
     )?;
     let sweep_doc = sweep(

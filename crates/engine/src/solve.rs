@@ -2,7 +2,7 @@
 
 use ddgame_backward::{PlayerValue, Solver, SolverSettings, StageGains};
 use ddgame_game::Game;
-use ddgame_hankel::predictors_for_horizon;
+use ddgame_hankel::{EstimateDoc, InitialAssessment};
 use serde::{Deserialize, Serialize};
 
 use crate::options::{own_values, positive};
@@ -61,16 +61,20 @@ pub struct SolveDoc {
     pub initial_residual: f64,
     /// P^i_1, S^i_1, w^i_1 with `with_value` (null otherwise; kept so bincode stays positional).
     pub value: Option<Vec<PlayerValue>>,
+    /// The initial window's residual off the behavior, and whether it was projected.
+    pub initial: InitialAssessment,
+    /// How the predictors were estimated: estimator, order, lag, noise report.
+    pub estimate: EstimateDoc,
 }
 
 /// Algorithm 1 for `opts.horizon` stages at the game's initial window.
 pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
     positive("--max-condition", opts.max_condition)?;
-    let rank_opts = opts.data.rank_options()?;
     let horizon = opts.horizon;
-    let (pred, _) = predictors_for_horizon(&game.data, game.t_ini, horizon, &rank_opts)
-        .map_err(|e| Error::from(e).prefixed(&format!("--horizon {horizon}")))?;
-    let (z0, residual) = opts.data.initial_window(game, &pred)?;
+    let prep = opts
+        .data
+        .prepare(game, horizon, &format!("--horizon {horizon}"))?;
+    let (pred, z0) = (&prep.estimate.predictors, &prep.z0);
     let dims = ddgame_backward::Dims::for_game(game, horizon);
     opts.data.admit_solver(&dims, 1)?;
     let settings = SolverSettings {
@@ -78,7 +82,7 @@ pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
         ..Default::default()
     };
     let mut solver = Solver::new(dims, settings);
-    solver.solve(&pred, game.costs(), horizon)?;
+    solver.solve(pred, game.costs(), horizon)?;
     let mut eq = solver.equilibrium(z0.as_ref());
     own_values(game, &mut eq.cost);
     for (v, pl) in eq.value.iter_mut().zip(&game.players) {
@@ -92,7 +96,9 @@ pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
         stages: eq.stages,
         cost: eq.cost,
         max_condition: eq.max_condition,
-        initial_residual: residual,
+        initial_residual: prep.initial.residual,
         value: opts.with_value.then_some(eq.value),
+        initial: prep.initial.clone(),
+        estimate: prep.estimate.doc(),
     })
 }

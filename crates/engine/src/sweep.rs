@@ -1,7 +1,7 @@
 //! `sweep`: Algorithm 2 over T = 1..t_max.
 
 use ddgame_game::Game;
-use ddgame_hankel::predictors_for_horizon;
+use ddgame_hankel::{EstimateDoc, InitialAssessment};
 use ddgame_horizon::{sweep as run_sweep, HorizonResult, Method, SweepOptions as HorizonSweep};
 use ddgame_oracle::{infinite_horizon, Dynamics, InfiniteOptions};
 use serde::{Deserialize, Serialize};
@@ -15,18 +15,28 @@ use crate::{DataOptions, Error};
 #[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum SweepMethod {
-    /// The one-pass window recursion.
+    /// The window recursion where the predictors are consistent across stages (exact data, or
+    /// the predictors of an identified model), Algorithm 1 per horizon otherwise.
     #[default]
+    Auto,
+    /// The one-pass window recursion.
     Window,
     /// Algorithm 1 per horizon.
     Backward,
 }
 
-impl From<SweepMethod> for Method {
-    fn from(m: SweepMethod) -> Method {
-        match m {
+impl SweepMethod {
+    /// The method for predictors that are (or are not) consistent across stages: the window
+    /// recursion iterates the one-step predictor G_1, which equals Algorithm 1 on every G_t
+    /// only when the G_t agree with each other; the data-based G_t of noisy records do not
+    /// (measured on the paper's system at 2000 samples, σ = 10⁻²: ε-Nash gap 2.7e-4 with the
+    /// window recursion against 1.3e-4 with Algorithm 1, 20× worse at σ = 0.1).
+    pub fn resolve(self, consistent: bool) -> Method {
+        match self {
             SweepMethod::Window => Method::Window,
             SweepMethod::Backward => Method::Backward,
+            SweepMethod::Auto if consistent => Method::Window,
+            SweepMethod::Auto => Method::Backward,
         }
     }
 }
@@ -36,8 +46,9 @@ impl From<SweepMethod> for Method {
 #[cfg_attr(feature = "clap", derive(clap::Args))]
 #[serde(default)]
 pub struct SweepSettings {
-    /// How K_1(T), L_1(T) are computed: the one-pass window recursion or Algorithm 1 per horizon.
-    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "window"))]
+    /// How K_1(T), L_1(T) are computed: auto (the window recursion where the predictors are
+    /// consistent across stages, else Algorithm 1 per horizon), window, or backward.
+    #[cfg_attr(feature = "clap", arg(long, value_enum, default_value = "auto"))]
     pub method: SweepMethod,
     /// ε of the convergence test max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ ≤ ε.
     #[cfg_attr(
@@ -62,7 +73,7 @@ pub struct SweepSettings {
 impl Default for SweepSettings {
     fn default() -> Self {
         SweepSettings {
-            method: SweepMethod::Window,
+            method: SweepMethod::Auto,
             tol: 0.01,
             steps: 1000,
             max_steps: 10_000_000,
@@ -111,6 +122,13 @@ pub struct SweepDoc {
     pub message: String,
     /// Its relative distance from the behavior.
     pub initial_residual: f64,
+    /// The initial window's residual off the behavior, and whether it was projected.
+    pub initial: InitialAssessment,
+    /// How the predictors were estimated: estimator, order, lag, noise report.
+    pub estimate: EstimateDoc,
+    /// The policies played on the true system, when the file gives it with x1: each player's
+    /// cost and ε-Nash gap there (`closed_loop_cost` is predictor-based).
+    pub true_system: Option<crate::evaluate::TrueSystemDoc>,
 }
 
 /// Algorithm 2 for T = 1..`opts.t_max`. `progress` is called once per horizon solved by the
@@ -129,29 +147,30 @@ pub fn sweep(
             a.steps, a.max_steps
         )));
     }
-    let rank_opts = data.rank_options()?;
     // The known game's cost needs none of the data: it runs beside the data layer, and its
     // errors are still reported after the sweep's.
-    let (pred, known_cost) = rayon::join(
-        || predictors_for_horizon(&game.data, game.t_ini, t_max, &rank_opts),
+    let (prep, known_cost) = rayon::join(
+        || data.prepare(game, t_max, &format!("--t-max {t_max}")),
         || known_cost(game),
     );
-    let (pred, _) = pred.map_err(|e| Error::from(e).prefixed(&format!("--t-max {t_max}")))?;
-    if a.method == SweepMethod::Backward {
+    let prep = prep?;
+    let method = a.method.resolve(prep.estimate.consistent_predictors());
+    if method == Method::Backward {
         data.admit_solver(
             &ddgame_backward::Dims::for_game(game, t_max),
             rayon::current_num_threads(),
         )?;
     }
-    let (z0, residual) = data.initial_window(game, &pred)?;
+    let (pred, z0) = (&prep.estimate.predictors, &prep.z0);
     let hopts = HorizonSweep {
-        method: a.method.into(),
+        method,
         t_max,
         tol: a.tol,
         steps: a.steps,
         max_condition: a.max_condition,
     };
-    let mut s = run_sweep(&pred, game.costs(), z0.as_ref(), &hopts, progress)?;
+    let mut s = run_sweep(pred, game.costs(), z0.as_ref(), &hopts, progress)?;
+    let true_system = crate::evaluate::true_system(game, &s.horizons)?;
     for h in s.horizons.iter_mut() {
         own_optional_values(game, &mut h.closed_loop_cost);
     }
@@ -165,7 +184,10 @@ pub fn sweep(
         tol: s.tol,
         steps: s.steps,
         message: s.message,
-        initial_residual: residual,
+        initial_residual: prep.initial.residual,
+        initial: prep.initial.clone(),
+        estimate: prep.estimate.doc(),
+        true_system,
     })
 }
 

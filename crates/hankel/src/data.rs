@@ -19,6 +19,47 @@ pub enum RowLayout {
         /// T_ini.
         t_ini: usize,
     },
+    /// col(U_f, U_p, Y_p, Y_f) for a split at `past`: the layout of PO-MOESP, whose LQ factor
+    /// holds the future outputs' projection on the past with the future inputs removed.
+    FutureInputsFirst {
+        /// The past's length.
+        past: usize,
+    },
+    /// All inputs, then the outputs from time `skip` on: col(U_b, U_p, U_f, Y_p, Y_f) with the
+    /// first `skip` input blocks as instruments (their outputs are left out).
+    Instruments {
+        /// Input blocks before the window.
+        skip: usize,
+    },
+}
+
+impl RowLayout {
+    /// The rows, block by block: (input?, time offsets) in order.
+    fn blocks(self, depth: usize) -> Vec<(bool, std::ops::Range<usize>)> {
+        match self {
+            RowLayout::PastFuture { t_ini } => {
+                let t = t_ini.min(depth);
+                vec![
+                    (true, 0..t),
+                    (false, 0..t),
+                    (true, t..depth),
+                    (false, t..depth),
+                ]
+            }
+            RowLayout::FutureInputsFirst { past } => {
+                let s = past.min(depth);
+                vec![
+                    (true, s..depth),
+                    (true, 0..s),
+                    (false, 0..s),
+                    (false, s..depth),
+                ]
+            }
+            RowLayout::Instruments { skip } => {
+                vec![(true, 0..depth), (false, skip.min(depth)..depth)]
+            }
+        }
+    }
 }
 
 /// H_Lᵀ of the mosaic of `data`, columns in `layout` order (rows of H_L become columns).
@@ -27,16 +68,21 @@ pub enum RowLayout {
 /// signal: one copy of the data, which the QR that follows overwrites in place.
 /// Cost: columns × (m + p)L copies; allocates that one matrix.
 pub fn hankel_transposed(data: &[Trajectory], depth: usize, layout: RowLayout) -> Mat<f64> {
-    let (c, n) = hankel_shape(data, depth);
+    let (c, n) = hankel_shape(data, depth, layout);
     let mut xt = Mat::<f64>::zeros(c, n);
     fill_hankel_transposed(data, depth, layout, xt.as_mut());
     xt
 }
 
-/// Rows and columns of H_Lᵀ: (columns of H_L, (m + p)L).
-fn hankel_shape(data: &[Trajectory], depth: usize) -> (usize, usize) {
+/// Rows and columns of H_Lᵀ: (columns of H_L, its rows in `layout`).
+fn hankel_shape(data: &[Trajectory], depth: usize, layout: RowLayout) -> (usize, usize) {
     let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
-    (columns(data, depth), (m + p) * depth)
+    let rows = layout
+        .blocks(depth)
+        .iter()
+        .map(|(is_u, t)| t.len() * if *is_u { m } else { p })
+        .sum();
+    (columns(data, depth), rows)
 }
 
 /// Writes H_Lᵀ into `xt` (shaped by [`hankel_shape`]).
@@ -46,23 +92,15 @@ fn fill_hankel_transposed(
     layout: RowLayout,
     mut xt: MatMut<'_, f64>,
 ) {
-    let RowLayout::PastFuture { t_ini } = layout;
     let m = data[0].u.ncols();
     let p = data[0].y.ncols();
     // (signal is an input?, component, time offset k within the window) for each column.
-    let t_f = depth.saturating_sub(t_ini);
     let mut order = Vec::with_capacity((m + p) * depth);
-    for k in 0..t_ini.min(depth) {
-        order.extend((0..m).map(|j| (true, j, k)));
-    }
-    for k in 0..t_ini.min(depth) {
-        order.extend((0..p).map(|j| (false, j, k)));
-    }
-    for k in 0..t_f {
-        order.extend((0..m).map(|j| (true, j, t_ini + k)));
-    }
-    for k in 0..t_f {
-        order.extend((0..p).map(|j| (false, j, t_ini + k)));
+    for (is_u, times) in layout.blocks(depth) {
+        let width = if is_u { m } else { p };
+        for k in times {
+            order.extend((0..width).map(|j| (is_u, j, k)));
+        }
     }
     for (col, &(is_u, comp, k)) in order.iter().enumerate() {
         let dst = column_mut(xt.rb_mut(), col);
@@ -135,7 +173,7 @@ impl DataMatrix {
         depth: usize,
         layout: RowLayout,
     ) -> DataMatrix {
-        let (c, n) = hankel_shape(data, depth);
+        let (c, n) = hankel_shape(data, depth, layout);
         let mut xt = DataMatrix::zeros(c, n);
         fill_hankel_transposed(data, depth, layout, xt.as_mut());
         xt
@@ -253,7 +291,7 @@ mod tests {
         for len in [339, 1039] {
             let data = vec![traj(len, 1, 1, 0.5)];
             let layout = RowLayout::PastFuture { t_ini: 3 };
-            let (c, n) = hankel_shape(&data, 40);
+            let (c, n) = hankel_shape(&data, 40, layout);
             let zeros = DataMatrix::zeros(c, n);
             assert!(zeros.as_ref().norm_max() == 0.0);
             let mapped = c * n * size_of::<f64>() >= HUGE_FROM;

@@ -15,12 +15,23 @@
 
 mod data;
 mod error;
+mod estimate;
+mod initial;
+mod noise;
 mod predict;
 mod rank;
 
 pub use data::{columns, hankel_transposed, RowLayout};
 pub use error::HankelError;
+pub use estimate::model::{Model, ModelDoc};
+pub use estimate::{estimate, Estimate, EstimateDoc, EstimateOptions, Estimator};
+pub use estimate::{gram::IV_BLOCKS, ident::MOESP_PAST};
+pub use initial::{InitialAssessment, InitialVerdict, NOISE_ALPHA, ROUNDING_RESIDUAL};
+pub use noise::{
+    noise_report, noisy_lag, noisy_rank, NoiseReport, NoisyRank, OrderEvidence, EDGE_MARGIN,
+    EXACT_RELATIVE, NOISE_DEPTH, ORDER_DEPTH, WEAK_MODE,
+};
 pub use predict::{predictors_for_horizon, InitialCheck, PredictorInfo, Predictors};
-pub use rank::{DepthRank, OrderLag, RankOptions, RankReport};
+pub use rank::{probe_flops, DepthRank, OrderLag, RankOptions, RankReport, DEFAULT_PROBE_FLOPS};
 
 pub use ddgame_pinv::{RankInfo, Tolerance};

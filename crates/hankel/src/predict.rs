@@ -58,6 +58,44 @@ pub struct PredictorInfo {
     pub rank: usize,
 }
 
+impl PredictorInfo {
+    /// The facts an estimator other than `cut` reports: the depth and columns of its data
+    /// matrix, the rank decision of its behavior and the rank it counts; what it does not
+    /// measure (pivots, residuals, thresholds) is NaN.
+    pub(crate) fn summary(depth: usize, columns: usize, past_rank: RankInfo, rank: usize) -> Self {
+        PredictorInfo {
+            depth,
+            columns,
+            past_rank,
+            min_input_pivot: f64::NAN,
+            threshold: f64::NAN,
+            output_residual: f64::NAN,
+            output_residual_is_bound: false,
+            output_threshold: f64::NAN,
+            rank,
+        }
+    }
+}
+
+/// A rank decision that keeps the `rank` largest of the singular values `s` (non-increasing)
+/// of a rows × cols matrix, reported as [`rank_of_singular_values`] reports a threshold's:
+/// the threshold is taken midway (geometrically) between the last kept and the first dropped.
+pub(crate) fn forced_rank(s: &[f64], rows: usize, cols: usize, rank: usize) -> RankInfo {
+    let kept = rank.checked_sub(1).map(|i| s[i]);
+    let dropped = s.get(rank).copied();
+    let threshold = match (kept, dropped) {
+        (Some(a), Some(b)) => (a * b.max(0.0)).sqrt(),
+        (Some(a), None) => 0.5 * a,
+        (None, _) => s.first().copied().unwrap_or(0.0),
+    };
+    let mut info = rank_of_singular_values(s, rows, cols, Tolerance::Absolute(threshold));
+    info.rank = rank;
+    info.sigma_last_kept = kept;
+    info.sigma_first_dropped = dropped;
+    info.gap_ratio = kept.zip(dropped).map(|(a, b)| a / b);
+    info
+}
+
 /// Is the initial window on the behavior B_{T_ini} of the data?
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct InitialCheck {
@@ -99,6 +137,20 @@ impl Predictors {
         t_max: usize,
         opts: &RankOptions,
     ) -> Result<Predictors, HankelError> {
+        Predictors::with_past_rank(data, t_ini, t_max, opts, None)
+    }
+
+    /// [`Predictors::new`] with the rank of the past block col(U_p, Y_p) given rather than
+    /// decided by `opts.tol`: T_ini·m + n̂ for noisy data, whose past block has full rank (the
+    /// `cut` estimator), or T_ini(m + p), no cut (`ls`). The other rank decisions (the future
+    /// inputs' pivots) keep `opts.tol`.
+    pub fn with_past_rank(
+        data: &[Trajectory],
+        t_ini: usize,
+        t_max: usize,
+        opts: &RankOptions,
+        past_rank: Option<usize>,
+    ) -> Result<Predictors, HankelError> {
         if data.is_empty() {
             return Err(HankelError::Argument("no offline data".into()));
         }
@@ -133,7 +185,10 @@ impl Predictors {
         // deficient, the unpivoted QR leaves its rounding in the dropped part (seen: 37ε·σ_1 in
         // a 15 × 20 case whose own SVD shows 0.07ε·σ_1), above the default threshold.
         let past_sv = ddgame_pinv::singular_values(xt.as_ref().get(.., ..r0_rows))?;
-        let past_rank = rank_of_singular_values(&past_sv, r0_rows, c, opts.tol);
+        let past_rank = match past_rank {
+            Some(r) => forced_rank(&past_sv, r0_rows, c, r.min(past_sv.len())),
+            None => rank_of_singular_values(&past_sv, r0_rows, c, opts.tol),
+        };
         let r0 = past_rank.rank;
         let k = c.min(n_rows);
         let fut = n_rows - r0_rows;
@@ -281,6 +336,40 @@ impl Predictors {
             out.push(yft * pinv);
         }
         Ok(out)
+    }
+
+    /// Predictors from their parts: `g` holds G_tᵀ for t = 1..T_max (d_t × p), `basis` an
+    /// orthonormal basis of B_{T_ini} (the estimators other than `cut` build them so).
+    pub(crate) fn from_parts(
+        t_ini: usize,
+        m: usize,
+        p: usize,
+        basis: Mat<f64>,
+        g: Vec<Mat<f64>>,
+        info: PredictorInfo,
+    ) -> Predictors {
+        Predictors {
+            t_ini,
+            m,
+            p,
+            basis,
+            g,
+            info,
+        }
+    }
+
+    /// Makes `basis` (orthonormal, d_0 × r) the basis of B_{T_ini} and every G_t vanish on its
+    /// complement: the past columns of G_t are multiplied by Π = basis·basisᵀ. For estimators
+    /// whose G_t also act on B^⊥ (where they fit only noise), so that the gains of every
+    /// estimator are the canonical representatives.
+    pub(crate) fn restrict_to_behavior(&mut self, basis: Mat<f64>) {
+        let d0 = self.window_len();
+        for gt in self.g.iter_mut() {
+            let past = gt.get(..d0, ..).to_owned();
+            let projected = &basis * (basis.transpose() * &past);
+            gt.get_mut(..d0, ..).copy_from(&projected);
+        }
+        self.basis = basis;
     }
 
     /// G_t (p × (T_ini(m+p) + t·m)), acting on col(u_ini, y_ini, u_1, …, u_t); `t` is 1-based.
@@ -649,7 +738,7 @@ fn apply_reflectors(
 /// In-place Householder QR of `a`: R (min(rows, cols) × cols, upper trapezoidal) is left in
 /// the leading rows, with the reflectors below its diagonal overwritten by zeros, and returned
 /// as a view of them.
-fn qr_r(mut a: faer::MatMut<'_, f64>, par: Par) -> MatRef<'_, f64> {
+pub(crate) fn qr_r(mut a: faer::MatMut<'_, f64>, par: Par) -> MatRef<'_, f64> {
     let (rows, cols) = a.shape();
     let k = rows.min(cols);
     if k > 0 {

@@ -10,6 +10,7 @@ use ddgame_pinv::{rank_of_singular_values, RankInfo, Tolerance};
 use serde::{Deserialize, Serialize};
 
 use crate::data::{columns, hankel_transposed, RowLayout};
+use crate::noise::NoiseReport;
 use crate::HankelError;
 
 /// How ranks are judged and how much memory a probe may take.
@@ -21,6 +22,25 @@ pub struct RankOptions {
     pub max_elements: usize,
     /// Deepest L the T_limit search may probe (default: as deep as the data allow).
     pub max_depth: Option<usize>,
+    /// Flops one probe of the T_limit search may cost ([`probe_flops`]); deeper depths are
+    /// not probed, and T_limit is then reported as a lower bound. `None`: no limit (the full
+    /// T_limit, whose deepest probes grow like the cube of the record). Default
+    /// [`DEFAULT_PROBE_FLOPS`].
+    pub probe_flops: Option<f64>,
+}
+
+/// Default work budget of one T_limit probe: 2·10⁹ flops, a few tenths of a second on one core.
+/// The paper's 500 samples (deepest probe L = 166: 6·10⁸ flops) get the full T_limit; from
+/// about 1000 samples on the search stops at the deepest affordable depth (L ≈ 230 at 1000
+/// samples, 80 at 10⁴, 25 at 10⁵ with m + p = 4), which keeps `check` linear in the record.
+pub const DEFAULT_PROBE_FLOPS: f64 = 2e9;
+
+/// Flops of one rank probe of a rows × columns data matrix: its SVD without vectors
+/// (bidiagonalization, 4·columns·rows², when columns ≥ rows) and a small decomposition of the
+/// triangle (10·rows³).
+pub fn probe_flops(rows: usize, columns: usize) -> f64 {
+    let (r, c) = (rows as f64, columns as f64);
+    4.0 * c.max(r) * r.min(c) * r.min(c) + 10.0 * r.min(c).powi(3)
 }
 
 impl Default for RankOptions {
@@ -29,6 +49,7 @@ impl Default for RankOptions {
             tol: Tolerance::Default,
             max_elements: 1 << 28,
             max_depth: None,
+            probe_flops: Some(DEFAULT_PROBE_FLOPS),
         }
     }
 }
@@ -196,7 +217,8 @@ fn ran_out(depth: usize, cols: usize) -> String {
 }
 
 impl RankReport {
-    /// Full report: order, lag, and T_limit with the probes that decided them.
+    /// Full report: order, lag, and T_limit with the probes that decided them, every rank by
+    /// `opts.tol` (exact data, or an explicit tolerance).
     ///
     /// Cost: one SVD of H_L per probed depth: lag + 1 small ones, then O(log L) for T_limit.
     pub fn analyze(
@@ -213,120 +235,226 @@ impl RankReport {
         for pr in probes.iter_mut() {
             pr.expected = Some(m * pr.depth + n.min(pr.depth * data[0].y.ncols()));
         }
-        let expected = |depth: usize| m * depth + n;
-        // Deepest depth whose column count could carry rank mL + n, then the memory/depth caps.
-        let max_len = data.iter().map(Trajectory::len).max().unwrap_or(0);
-        let mut l_cols = 0;
-        for depth in 1..=max_len {
-            if columns(data, depth) >= expected(depth) {
-                l_cols = depth;
-            } else {
-                break;
+        let report = t_limit_search(data, t_ini, (n, lag), opts, probes, |depth| {
+            probe(data, depth, opts)
+        })?;
+        Ok(report)
+    }
+
+    /// The report of noisy data: order and lag from the noise edge of `noise` (not exact), and
+    /// every rank of the T_limit search decided against the noise ([`crate::noisy_rank`]).
+    /// Cost: the shallow QRs of the noise report and one QR of H_L per probed depth.
+    pub fn analyze_noisy(
+        data: &[Trajectory],
+        t_ini: usize,
+        opts: &RankOptions,
+        noise: &NoiseReport,
+    ) -> Result<RankReport, HankelError> {
+        let ev = noise
+            .order
+            .as_ref()
+            .ok_or_else(|| HankelError::Argument("exact data have no noise edge".into()))?;
+        let n = ev.order;
+        let lag = crate::noisy_lag(data, noise, n, ev.depth.max(t_ini))?.ok_or_else(|| {
+            HankelError::OrderUndetermined {
+                depth: ev.depth,
+                detail: format!(
+                    "the noise edge finds order {n} at L = {} but no shallower depth reaches it",
+                    ev.depth
+                ),
             }
-        }
-        let mut l_hi = l_cols;
-        if let Some(cap) = opts.max_depth {
-            l_hi = l_hi.min(cap);
-        }
-        while l_hi > 0
-            && ((m + data[0].y.ncols()) * l_hi) as u128 * columns(data, l_hi) as u128
-                > opts.max_elements as u128
-        {
-            l_hi -= 1;
-        }
-        let capped = l_hi < l_cols;
-        let ok = |pr: &DepthRank| pr.rank == expected(pr.depth);
-        let mut warnings = Vec::new();
-        let record = |probes: &mut Vec<DepthRank>, depth: usize| -> Result<bool, HankelError> {
-            if let Some(pr) = probes.iter().find(|pr| pr.depth == depth) {
-                return Ok(ok(pr));
-            }
-            let mut pr = probe(data, depth, opts)?;
-            pr.expected = Some(expected(depth));
-            let good = ok(&pr);
-            probes.push(pr);
-            Ok(good)
-        };
-        let l_m = if l_hi <= lag {
-            lag.min(l_hi)
-        } else if record(&mut probes, l_hi)? {
-            l_hi
+        })?;
+        let mut report = t_limit_search(data, t_ini, (n, lag), opts, Vec::new(), |depth| {
+            noisy_probe(data, depth, opts, noise)
+        })?;
+        report
+            .warnings
+            .retain(|w| !w.starts_with("fragile rank gap"));
+        Ok(report)
+    }
+}
+
+/// A depth probed against the noise, in the form of the exact probes.
+fn noisy_probe(
+    data: &[Trajectory],
+    depth: usize,
+    opts: &RankOptions,
+    noise: &NoiseReport,
+) -> Result<DepthRank, HankelError> {
+    let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
+    let rows = (m + p) * depth;
+    let cols = columns(data, depth);
+    opts.admit(&format!("rank probe at L = {depth}"), rows, cols)?;
+    let nr = crate::noisy_rank(data, depth, noise)?;
+    let mut info = rank_of_singular_values(
+        &nr.singular_values,
+        p * depth,
+        cols,
+        Tolerance::Absolute(nr.threshold),
+    );
+    info.rank = nr.rank;
+    Ok(DepthRank {
+        depth,
+        rows,
+        columns: cols,
+        rank: nr.rank,
+        expected: None,
+        input_rank: nr.input_rank,
+        info,
+        singular_values: nr.singular_values,
+    })
+}
+
+/// T_limit by bisection between the lag and the deepest depth the columns, `opts.max_depth`
+/// and the memory budget allow (Lemma 2: the depths with rank H_L = mL + n form an interval),
+/// then the report's reason and warnings. `probe` decides one depth's rank.
+fn t_limit_search(
+    data: &[Trajectory],
+    t_ini: usize,
+    (n, lag): (usize, usize),
+    opts: &RankOptions,
+    mut probes: Vec<DepthRank>,
+    probe: impl Fn(usize) -> Result<DepthRank, HankelError>,
+) -> Result<RankReport, HankelError> {
+    let m = data[0].u.ncols();
+    let expected = |depth: usize| m * depth + n;
+    // Deepest depth whose column count could carry rank mL + n, then the memory/depth caps.
+    let max_len = data.iter().map(Trajectory::len).max().unwrap_or(0);
+    let mut l_cols = 0;
+    for depth in 1..=max_len {
+        if columns(data, depth) >= expected(depth) {
+            l_cols = depth;
         } else {
-            let (mut lo, mut hi) = (lag, l_hi);
+            break;
+        }
+    }
+    let mut l_hi = l_cols;
+    if let Some(cap) = opts.max_depth {
+        l_hi = l_hi.min(cap);
+    }
+    let width = m + data[0].y.ncols();
+    while l_hi > 0
+        && (width * l_hi) as u128 * columns(data, l_hi) as u128 > opts.max_elements as u128
+    {
+        l_hi -= 1;
+    }
+    let memory_cap = l_hi;
+    if let Some(budget) = opts.probe_flops {
+        // The cost of a probe grows with the depth (until the columns run out): bisect on it.
+        let affordable = |l: usize| probe_flops(width * l, columns(data, l)) <= budget;
+        if !affordable(l_hi) {
+            let (mut lo, mut hi) = (0, l_hi);
             while hi - lo > 1 {
                 let mid = lo + (hi - lo) / 2;
-                if record(&mut probes, mid)? {
+                if affordable(mid) {
                     lo = mid;
                 } else {
                     hi = mid;
                 }
             }
-            lo
-        };
-        let next = l_m + 1;
-        let limit_reason = if capped {
-            format!("search capped at L = {l_hi} (memory or depth limit); the data may support deeper matrices")
-        } else {
-            let cols = columns(data, next);
-            if cols < expected(next) {
-                format!(
-                    "at L = {next}: {cols} columns < mL + n = {}: {} more columns needed",
-                    expected(next),
-                    expected(next) - cols
-                )
-            } else {
-                let rank = probes.iter().find(|pr| pr.depth == next).map(|pr| pr.rank);
-                match rank {
-                    Some(r) => format!(
-                        "at L = {next}: rank {r} < mL + n = {}: the inputs are not exciting enough",
-                        expected(next)
-                    ),
-                    None => format!(
-                        "at L = {next}: rank falls short of mL + n = {}",
-                        expected(next)
-                    ),
-                }
-            }
-        };
-        let t_limit = l_m.saturating_sub(t_ini);
-        if t_ini < lag {
-            warnings.push(format!(
-                "t_ini = {t_ini} is less than the lag {lag}: the initial window does not determine the state (Assumption 1)"
-            ));
+            l_hi = lo.max(lag.min(l_hi));
         }
-        if t_limit == 0 {
-            warnings.push(format!(
-                "the data support no horizon with t_ini = {t_ini}: {limit_reason}"
-            ));
-        }
-        for pr in &probes {
-            if let Some(g) = pr.info.gap_ratio {
-                if g < FRAGILE_GAP && pr.info.sigma_first_dropped.is_some() {
-                    warnings.push(format!(
-                        "fragile rank gap at L = {}: σ_r/σ_(r+1) = {:.3e} (σ_r = {:.3e}, σ_(r+1) = {:.3e}, threshold {:.3e}); noisy data may need a looser tolerance",
-                        pr.depth,
-                        g,
-                        pr.info.sigma_last_kept.unwrap_or(0.0),
-                        pr.info.sigma_first_dropped.unwrap_or(0.0),
-                        pr.info.threshold
-                    ));
-                }
-            }
-        }
-        if let Some(w) = scale_warning(data) {
-            warnings.push(w);
-        }
-        probes.sort_by_key(|pr| pr.depth);
-        Ok(RankReport {
-            order: n,
-            lag,
-            t_limit,
-            t_limit_capped: capped,
-            limit_reason,
-            probes,
-            warnings,
-        })
     }
+    let capped = l_hi < l_cols;
+    let cap_reason = if l_hi < memory_cap {
+        format!(
+            "search stopped at L = {l_hi}: deeper probes cost more than the work budget of {:.0e} flops (check --full-t-limit searches on; the columns allow up to L = {l_cols})",
+            opts.probe_flops.unwrap_or(f64::INFINITY)
+        )
+    } else {
+        format!("search capped at L = {l_hi} (memory or depth limit); the data may support deeper matrices")
+    };
+    let ok = |pr: &DepthRank| pr.rank == expected(pr.depth);
+    let mut warnings = Vec::new();
+    let record = |probes: &mut Vec<DepthRank>, depth: usize| -> Result<bool, HankelError> {
+        if let Some(pr) = probes.iter().find(|pr| pr.depth == depth) {
+            return Ok(ok(pr));
+        }
+        let mut pr = probe(depth)?;
+        pr.expected = Some(expected(depth));
+        let good = ok(&pr);
+        probes.push(pr);
+        Ok(good)
+    };
+    let l_m = if l_hi <= lag {
+        lag.min(l_hi)
+    } else if record(&mut probes, l_hi)? {
+        l_hi
+    } else {
+        let (mut lo, mut hi) = (lag, l_hi);
+        while hi - lo > 1 {
+            let mid = lo + (hi - lo) / 2;
+            if record(&mut probes, mid)? {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        lo
+    };
+    let next = l_m + 1;
+    let limit_reason = if capped {
+        cap_reason
+    } else {
+        let cols = columns(data, next);
+        if cols < expected(next) {
+            format!(
+                "at L = {next}: {cols} columns < mL + n = {}: {} more columns needed",
+                expected(next),
+                expected(next) - cols
+            )
+        } else {
+            let rank = probes.iter().find(|pr| pr.depth == next).map(|pr| pr.rank);
+            match rank {
+                Some(r) => format!(
+                    "at L = {next}: rank {r} < mL + n = {}: the inputs are not exciting enough",
+                    expected(next)
+                ),
+                None => format!(
+                    "at L = {next}: rank falls short of mL + n = {}",
+                    expected(next)
+                ),
+            }
+        }
+    };
+    let t_limit = l_m.saturating_sub(t_ini);
+    if t_ini < lag {
+        warnings.push(format!(
+            "t_ini = {t_ini} is less than the lag {lag}: the initial window does not determine the state (Assumption 1)"
+        ));
+    }
+    if t_limit == 0 {
+        warnings.push(format!(
+            "the data support no horizon with t_ini = {t_ini}: {limit_reason}"
+        ));
+    }
+    for pr in &probes {
+        if let Some(g) = pr.info.gap_ratio {
+            if g < FRAGILE_GAP && pr.info.sigma_first_dropped.is_some() {
+                warnings.push(format!(
+                    "fragile rank gap at L = {}: σ_r/σ_(r+1) = {:.3e} (σ_r = {:.3e}, σ_(r+1) = {:.3e}, threshold {:.3e}); noisy data may need a looser tolerance",
+                    pr.depth,
+                    g,
+                    pr.info.sigma_last_kept.unwrap_or(0.0),
+                    pr.info.sigma_first_dropped.unwrap_or(0.0),
+                    pr.info.threshold
+                ));
+            }
+        }
+    }
+    if let Some(w) = scale_warning(data) {
+        warnings.push(w);
+    }
+    probes.sort_by_key(|pr| pr.depth);
+    Ok(RankReport {
+        order: n,
+        lag,
+        t_limit,
+        t_limit_capped: capped,
+        limit_reason,
+        probes,
+        warnings,
+    })
 }
 
 /// A relative rank threshold is skewed when inputs and outputs differ in size by orders.

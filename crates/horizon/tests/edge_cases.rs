@@ -561,7 +561,13 @@ fn unit_discount_with_long_horizons() {
         "some cost is unbounded: {:?}",
         k.unbounded
     );
-    assert!(k.cost.is_none(), "no finite cost is reported");
+    for (cost, unbounded) in k.cost.as_ref().expect("x1 given").iter().zip(&k.unbounded) {
+        assert_eq!(
+            cost.is_none(),
+            *unbounded,
+            "no finite cost for an unbounded player"
+        );
+    }
     let long = finite_horizon(Dynamics::from(sys), game.costs(), 400, None, 1e12).unwrap();
     for (row, row400) in k.k.iter().zip(&long.stages[0].k) {
         for (a, b) in row.iter().zip(row400) {

@@ -298,6 +298,44 @@ pub fn game_shapes(max_horizon: usize) -> impl Strategy<Value = GameShape> {
         )
 }
 
+/// Noisy records: measurement noise on the outputs of a game's data (and of its initial window),
+/// as a researcher's record has it, for the noisy-data tests.
+pub mod noisy {
+    use ddgame_game::{gaussian_noise, Game, Trajectory};
+
+    /// RMS of all offline outputs of `game`.
+    pub fn output_rms(game: &Game) -> f64 {
+        let (mut s, mut k) = (0.0, 0usize);
+        for w in &game.data {
+            s += w.y.as_ref().squared_norm_l2();
+            k += w.y.nrows() * w.y.ncols();
+        }
+        (s / k.max(1) as f64).sqrt()
+    }
+
+    /// `game` with white Gaussian noise of standard deviation `relative`·RMS(clean outputs)
+    /// added to every offline output and, when `window` is set, to the initial window's
+    /// outputs (seeded, reproducible). Returns the game and the absolute standard deviation.
+    pub fn with_output_noise(game: &Game, relative: f64, seed: u64, window: bool) -> (Game, f64) {
+        let std = relative * output_rms(game);
+        let mut g = game.clone();
+        for (s, w) in g.data.iter_mut().enumerate() {
+            let noise = gaussian_noise(
+                seed.wrapping_mul(7919).wrapping_add(s as u64),
+                w.len(),
+                w.y.ncols(),
+                std,
+            );
+            *w = Trajectory::new(w.u.clone(), w.y.to_mat() + noise);
+        }
+        if window {
+            let y = &g.initial.y;
+            g.initial.y = y + gaussian_noise(seed ^ 0x5eed, y.nrows(), y.ncols(), std);
+        }
+        (g, std)
+    }
+}
+
 /// Linear-algebra and data helpers for the property tests of `hankel` and `horizon`: the true
 /// structure matrices of a known system (observability, Toeplitz, behavior), seeded random data,
 /// and numerical ranks, so that tests can check the data layer against the system it came from.

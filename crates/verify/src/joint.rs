@@ -2,6 +2,7 @@
 
 use ddgame_game::System;
 use ddgame_oracle::{Dynamics, Offsets};
+use faer::linalg::solvers::SolveLstsq;
 use faer::{Col, ColRef, Mat, MatRef};
 
 /// The true system x_{t+1} = A x + B u, y = C x + D u with the window z_t = U_0(t) of the last
@@ -111,4 +112,63 @@ pub fn window_on_system(
         offsets,
         n,
     }
+}
+
+/// The window the true system gives from x_1: the recorded inputs u_ini and the noise-free
+/// outputs y = O x_{−T_ini+1} + T u_ini, with x_{−T_ini+1} the state that reaches x_1 through
+/// those inputs (A^{T_ini} x_{−T_ini+1} = x_1 − R u_ini) — where A^{T_ini} is singular, the one of
+/// those states whose outputs are nearest the recorded `y_ini`. This is the window a play on
+/// the true system starts from when the recorded one is noisy. Layout of interface.md.
+pub fn consistent_window(
+    sys: &System,
+    t_ini: usize,
+    x1: ColRef<'_, f64>,
+    u_ini: MatRef<'_, f64>,
+    y_ini: MatRef<'_, f64>,
+) -> Col<f64> {
+    let (n, m, p) = (sys.n(), sys.m(), sys.p());
+    let model = ddgame_hankel::Model {
+        a: sys.a.clone(),
+        b: sys.b.clone(),
+        c: sys.c.clone(),
+        d: sys.d.clone(),
+    };
+    let o = model.observability(t_ini);
+    let t = model.toeplitz(t_ini);
+    let u = Col::from_fn(t_ini * m, |i| u_ini[(i / m, i % m)]);
+    let y = Col::from_fn(t_ini * p, |i| y_ini[(i / p, i % p)]);
+    // R u_ini = Σ_k A^{T_ini−1−k} B u_k, and A^{T_ini}.
+    let mut reach = Col::<f64>::zeros(n);
+    let mut a_pow = Mat::<f64>::identity(n, n);
+    for k in (0..t_ini).rev() {
+        reach += &a_pow * (&sys.b * u.get(k * m..(k + 1) * m));
+        a_pow = &sys.a * &a_pow;
+    }
+    let target = x1 - &reach;
+    let svd = a_pow.thin_svd().expect("SVD of an n × n matrix");
+    let s = svd.S();
+    let tol = n as f64 * f64::EPSILON * s[0].max(f64::MIN_POSITIVE);
+    let rank = (0..n).filter(|&k| s[k] > tol).count();
+    let ut = svd.U().get(.., ..rank).transpose() * &target;
+    let v = svd.V();
+    let x_part = Col::from_fn(n, |i| {
+        (0..rank).map(|k| v[(i, k)] * ut[k] / s[k]).sum::<f64>()
+    });
+    let null = v.get(.., rank..).to_owned();
+    let x0 = if null.ncols() == 0 {
+        x_part
+    } else {
+        let on = &o * &null;
+        let rhs = &y - &t * &u - &o * &x_part;
+        let w = on.qr().solve_lstsq(&rhs);
+        &x_part + &null * w
+    };
+    let y_true = &o * &x0 + &t * &u;
+    Col::from_fn(t_ini * (m + p), |i| {
+        if i < t_ini * m {
+            u[i]
+        } else {
+            y_true[i - t_ini * m]
+        }
+    })
 }

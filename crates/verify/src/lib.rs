@@ -35,4 +35,4 @@ pub use error::VerifyError;
 pub use evaluate::{profile_value, ProfileValue};
 pub use finite::{finite_regret, FiniteRegret, StageStrategy};
 pub use infinite::{infinite_regret, Regret};
-pub use joint::{window_on_system, JointSystem};
+pub use joint::{consistent_window, window_on_system, JointSystem};
