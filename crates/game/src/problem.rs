@@ -236,6 +236,54 @@ impl ProblemFile {
         Game::new(self.t_ini, players, data, initial, system)
     }
 
+    /// The problem file of a validated game, every matrix inline and every player named: what
+    /// [`into_game`](ProblemFile::into_game) turns back into the same game, number for number.
+    pub fn from_game(game: &Game) -> ProblemFile {
+        let rows = |m: faer::MatRef<'_, f64>| crate::matrix::mat_to_rows(m);
+        ProblemFile {
+            t_ini: game.t_ini,
+            players: game
+                .players
+                .iter()
+                .map(|pl| PlayerSpec {
+                    name: Some(pl.name.clone()),
+                    inputs: pl.inputs,
+                    q: rows(pl.q.as_ref()),
+                    r: pl.r.iter().map(|r| rows(r.as_ref())).collect(),
+                    discount: pl.discount,
+                    reference: match &pl.reference {
+                        Reference::Constant(l) => {
+                            ReferenceSpec::Constant(l.iter().copied().collect())
+                        }
+                        Reference::PerStage(l) => ReferenceSpec::PerStage(rows(l.transpose())),
+                    },
+                })
+                .collect(),
+            data: game
+                .data
+                .iter()
+                .map(|w| DataSpec {
+                    u: Some(MatrixSpec::Inline(rows(w.u.as_ref()))),
+                    y: Some(MatrixSpec::Inline(rows(w.y.as_ref()))),
+                    file: None,
+                    u_columns: None,
+                    y_columns: None,
+                })
+                .collect(),
+            initial: WindowSpec {
+                u: rows(game.initial.u.as_ref()),
+                y: rows(game.initial.y.as_ref()),
+            },
+            system: game.system.as_ref().map(|sys| SystemSpec {
+                a: rows(sys.a.as_ref()),
+                b: rows(sys.b.as_ref()),
+                c: rows(sys.c.as_ref()),
+                d: rows(sys.d.as_ref()),
+                x1: sys.x1.as_ref().map(|x| x.iter().copied().collect()),
+            }),
+        }
+    }
+
     /// Reads, parses and validates a problem file (data files relative to its folder).
     pub fn load(path: &Path) -> Result<Game, GameError> {
         let base = path
