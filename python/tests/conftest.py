@@ -7,14 +7,18 @@ import json
 import logging
 import os
 import subprocess
+import sys
 from pathlib import Path
-from typing import List, Tuple
+from typing import Tuple
 
 import pytest
 
 import ddgame
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "python" / "examples"))
+import paper as paper_example  # noqa: E402 - examples/paper.py, found through the path above
+
 PAPER = ROOT / "testdata" / "paper"
 PROBLEM = PAPER / "problem.json"
 
@@ -93,29 +97,10 @@ def cluster():
 
 
 def paper_arrays() -> dict:
-    """The paper's problem file read with json into numpy arrays: the parts of a Problem."""
+    """The paper's problem file read with json into numpy arrays (examples/paper.py's parts),
+    the offline data in C order, so that they are copied: the parts of a Problem."""
     import numpy as np
 
-    d = json.loads(PROBLEM.read_text())
-    players = [
-        ddgame.Player(
-            inputs=p["inputs"],
-            q=np.array(p["q"]),
-            r=[np.array(r) for r in p["r"]],
-            discount=p["discount"],
-            reference=np.array(p["reference"]),
-            name=p["name"],
-        )
-        for p in d["players"]
-    ]
-    data: List[Tuple[object, object]] = [(np.array(w["u"]), np.array(w["y"])) for w in d["data"]]
-    s = d["system"]
-    system = ddgame.System(
-        a=np.array(s["a"]),
-        b=np.array(s["b"]),
-        c=np.array(s["c"]),
-        d=np.array(s["d"]),
-        x1=np.array(s["x1"]),
-    )
-    initial = (np.array(d["initial"]["u"]), np.array(d["initial"]["y"]))
-    return dict(t_ini=d["t_ini"], players=players, data=data, initial=initial, system=system)
+    parts = paper_example.parts(PROBLEM)
+    parts["data"] = [(np.ascontiguousarray(u), np.ascontiguousarray(y)) for u, y in parts["data"]]
+    return parts
