@@ -23,7 +23,7 @@ class Game:
     @staticmethod
     def build(
         t_ini: int,
-        players: Sequence[Dict[str, Any]],
+        players: Sequence[Any],
         data: Sequence[Union[Tuple[npt.ArrayLike, npt.ArrayLike], Dict[str, npt.ArrayLike]]],
         initial: Union[Tuple[npt.ArrayLike, npt.ArrayLike], Dict[str, npt.ArrayLike]],
         system: Optional[Dict[str, Any]] = None,

@@ -74,6 +74,9 @@ class _Key(Generic[T]):
             return self
         return obj._get(self._name, self._convert)
 
+    def __set__(self, obj: Any, value: Any) -> None:
+        raise AttributeError(f"{self._name}: a result is read-only")
+
 
 class _Node:
     """A part of a document: its keys as attributes, ``to_dict()`` the part itself."""
