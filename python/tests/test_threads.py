@@ -10,28 +10,28 @@ from concurrent.futures import ThreadPoolExecutor
 
 def test_the_interpreter_runs_on_while_the_engine_computes(paper):
     done = threading.Event()
-    took = {}
+    span = {}
 
     def work():
-        t0 = time.perf_counter()
+        span["start"] = time.perf_counter()
         paper.sweep(164, method="backward", steps=10)
-        took["engine"] = time.perf_counter() - t0
+        span["end"] = time.perf_counter()
         done.set()
 
     worker = threading.Thread(target=work)
-    last = time.perf_counter()
     worker.start()
-    ticks, longest = 0, 0.0
+    ticks = []
     while not done.is_set():
         # Pure Python work: it can only run while the engine does not hold the lock.
         sum(range(200))
-        now = time.perf_counter()
-        longest, last = max(longest, now - last), now
-        ticks += 1
+        ticks.append(time.perf_counter())
     worker.join()
-    # Holding the lock, the engine would stall this loop for the whole call.
-    assert ticks > 100, ticks
-    assert longest < 0.5 * took["engine"], (longest, took)
+    # The middle half of the call is deep inside the engine: holding the lock, the engine would
+    # leave this loop no tick there at all.
+    start, end = span["start"], span["end"]
+    quarter = (end - start) / 4
+    inside = sum(1 for t in ticks if start + quarter < t < end - quarter)
+    assert inside > 10, (inside, len(ticks), end - start)
 
 
 def test_threads_solving_side_by_side_agree_with_one_at_a_time(paper):
