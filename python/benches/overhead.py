@@ -3,12 +3,13 @@
 rounds of one run. Prints each side's per-solve time and the ratio Python / Rust.
 
     cargo build --release -p ddgame-benches --example engine_solve
-    python python/benches/overhead.py [--rounds 10] [--reps 200] [--horizon 50]
+    python python/benches/overhead.py [--rounds 40] [--reps 50] [--horizon 50]
 
 Run it in an environment with ddgame installed (`pip install ./python`), on an otherwise idle
 machine: each round times REPS solves in this process, then REPS in a fresh Rust process (warmed
-up by three solves first). Per side, the median of each round's median counts, and the ratio
-of the best rounds is printed beside it.
+up by three solves first). The ratio that counts is the median over rounds of each round's
+Python median / the next Rust round's median (paired, so that a load that comes and goes on a
+shared machine falls on both sides); the sides' medians and best rounds are printed beside it.
 """
 
 import argparse
@@ -46,8 +47,8 @@ def python_round(problem: ddgame.Problem, horizon: int, reps: int) -> list:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--rounds", type=int, default=10)
-    ap.add_argument("--reps", type=int, default=200)
+    ap.add_argument("--rounds", type=int, default=40)
+    ap.add_argument("--reps", type=int, default=50)
     ap.add_argument("--horizon", type=int, default=50)
     ap.add_argument(
         "--binary",
@@ -72,12 +73,14 @@ def main() -> None:
         py.append(statistics.median(python_round(problem, a.horizon, a.reps)))
         rs.append(statistics.median(rust_round(a.binary, a.horizon, a.reps)))
     p, r = statistics.median(py), statistics.median(rs)
+    paired = statistics.median(a / b for a, b in zip(py, rs))
     print(
         f"solve --horizon {a.horizon} of the paper's example, {a.rounds} rounds × {a.reps} solves"
     )
     print(f"  Python Problem.solve : {p * 1e3:8.3f} ms (best round {min(py) * 1e3:.3f} ms)")
     print(f"  Rust engine solve    : {r * 1e3:8.3f} ms (best round {min(rs) * 1e3:.3f} ms)")
-    print(f"  ratio Python / Rust  : {p / r:.3f} (best rounds {min(py) / min(rs):.3f})")
+    print(f"  ratio Python / Rust  : {paired:.3f} (paired rounds; of the medians {p / r:.3f},")
+    print(f"                         of the best rounds {min(py) / min(rs):.3f})")
 
 
 if __name__ == "__main__":
