@@ -7,7 +7,7 @@ use ddgame_engine::{
     SweepOptions,
 };
 use ddgame_game::problem::ProblemFile;
-use ddgame_game::{InitialWindow, Player, Reference, System, Trajectory};
+use ddgame_game::{InitialWindow, Objective, Player, Reference, System, Trajectory};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
@@ -175,7 +175,15 @@ fn sequence<'py>(
     Ok(obj.try_iter()?.collect::<PyResult<Vec<_>>>()?)
 }
 
-const PLAYER_KEYS: [&str; 6] = ["name", "inputs", "q", "r", "discount", "reference"];
+const PLAYER_KEYS: [&str; 7] = [
+    "name",
+    "inputs",
+    "q",
+    "r",
+    "discount",
+    "reference",
+    "objective",
+];
 
 fn player(i: usize, obj: &Bound<'_, PyAny>) -> Result<Player> {
     let field = format!("players[{i}]");
@@ -207,13 +215,29 @@ fn player(i: usize, obj: &Bound<'_, PyAny>) -> Result<Player> {
             VectorOrRows::Vector(l) => Reference::Constant(l),
             VectorOrRows::Rows(l) => Reference::PerStage(l.transpose().to_owned()),
         };
+    let objective = match d.get_item("objective")? {
+        Some(o) if !o.is_none() => match o.extract::<String>().as_deref() {
+            Ok("minimize") => Objective::Minimize,
+            Ok("maximize") => Objective::Maximize,
+            _ => {
+                return Err(Error::input(format!(
+                    "{field}.objective: expected \"minimize\" or \"maximize\""
+                ))
+                .into())
+            }
+        },
+        _ => Objective::Minimize,
+    };
+    // The solvers minimize: a maximizer's weights are negated once, as the problem file does.
+    let sign = faer::Scale(objective.sign());
     Ok(Player {
         name,
         inputs,
-        q,
-        r,
+        q: q * sign,
+        r: r.into_iter().map(|rj| rj * sign).collect(),
         discount,
         reference,
+        objective,
     })
 }
 

@@ -202,7 +202,7 @@ def test_malformed_structures_name_the_field(parts):
     with raises_input(r"^players\[0\]\.reference: missing"):
         ddgame.Problem(**dict(parts, players=[p0, parts["players"][1]]))
     with raises_input(
-        r"^players\[0\]\.qq: no such field \(fields: name, inputs, q, r, discount, reference\)$"
+        r"^players\[0\]\.qq: no such field \(fields: name, inputs, q, r, discount, reference, objective\)$"
     ):
         ddgame.Problem(
             **dict(parts, players=[dict(p0, reference=[0, 0], qq=1), parts["players"][1]])
@@ -229,7 +229,7 @@ def test_unknown_options_are_refused_by_name(paper):
 def test_option_values_of_the_wrong_type_name_the_option(paper):
     with raises_input(r"^horizon: invalid type: string \"x\", expected usize$"):
         paper.solve("x")
-    with raises_input(r"^method: unknown variant `forward`, expected `window` or `backward`$"):
+    with raises_input(r"^method: unknown variant `forward`, expected one of `auto`, `window`, `backward`$"):
         paper.sweep(10, method="forward")
     with raises_input(r"^rank_tol: NaN is not a finite number$"):
         paper.check(rank_tol=float("nan"))

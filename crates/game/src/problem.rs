@@ -253,8 +253,14 @@ impl ProblemFile {
                 .map(|pl| PlayerSpec {
                     name: Some(pl.name.clone()),
                     inputs: pl.inputs,
-                    q: rows(pl.q.as_ref()),
-                    r: pl.r.iter().map(|r| rows(r.as_ref())).collect(),
+                    // Back in the player's own convention (a maximizer's weights negated).
+                    q: rows((&pl.q * faer::Scale(pl.objective.sign())).as_ref()),
+                    r: pl
+                        .r
+                        .iter()
+                        .map(|r| rows((r * faer::Scale(pl.objective.sign())).as_ref()))
+                        .collect(),
+                    objective: (pl.objective != Objective::Minimize).then_some(pl.objective),
                     discount: pl.discount,
                     reference: match &pl.reference {
                         Reference::Constant(l) => {
