@@ -14,6 +14,8 @@ use crate::convert;
 
 /// A command's result. `Check` and `Report` keep the singular values of every probed H_L
 /// beside the document (the command line draws its figure from them; they are not printed).
+// One Doc per call, held by one Python object and never in a collection: its size is no cost.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum Doc {
     Check(CheckDoc, Vec<Vec<f64>>),
