@@ -11,13 +11,18 @@
 //!    all k × k entries. A first pass takes k = pL − ⌊pL/2⌋ (the order is not known yet), the
 //!    second k = pL − n̂. The data count as exact when every σ̂_j < [`EXACT_RELATIVE`]·RMS(y_j);
 //!    then every decision is the rounding-level one of exact data, unchanged.
-//! 2. **Order**: with the outputs whitened (row j divided by σ̂_j) and the inputs projected out
-//!    (Z₂₂, the output block of the lower factor of col(U_L, Y_L/σ̂), L = [`ORDER_DEPTH`]), pure
-//!    noise gives a pL × c′ Gaussian matrix (c′ = c − mL) whose singular values stay below the
-//!    Marchenko–Pastur edge √c′(1 + √(pL/c′)) up to Tracy–Widom fluctuations. n̂ counts the
-//!    singular values above [`EDGE_MARGIN`] times that edge (and above the rounding floor).
-//!    Measured on the paper's system: noise reaches at most 1.07 of the edge at L ≤ 10 (1.15 with
-//!    process noise), its weakest mode at least 1.47 at σ = 0.1 with 500 samples.
+//! 2. **Order**: the future outputs' part that the past explains once the future inputs are
+//!    removed — L₃₂ of the LQ factor of col(U_f, U_p, Y_p, Y_f), past and future of length
+//!    s = [`ORDER_DEPTH`] — is O_s X plus, for finite data, a random projection of what neither
+//!    past nor future inputs explain (measurement and process noise alike). Whitened by that
+//!    residual's covariance Σ̂ (estimated from L₃₃ over its c − s(2m + p) degrees of freedom),
+//!    the noise part is a standard Gaussian sp × s(m + p) matrix, whose singular values stay
+//!    below √(sp) + √(s(m + p)) (the Marchenko–Pastur edge of that shape) up to Tracy–Widom
+//!    fluctuations; n̂ counts the singular values of Σ̂^{-1/2}L₃₂ above [`EDGE_MARGIN`] times that
+//!    edge. Measured on the paper's system (10 data sets per cell, 500 to 10⁴ samples, σ = 10⁻²
+//!    and 0.1): noise at most 1.04 of the edge, the weakest mode at least 3.3 times it; the
+//!    outputs' input-projected block of col(U_L, Y_L) against its own edge separated them less
+//!    (weakest mode 1.6) and counted process noise as modes.
 //! 3. **Rank at any depth L**: rank H_L = rank U_L + #{s_k(Z₂₂⁽ᴸ⁾) > κσ̂_max(√(c − mL) + √(pL))},
 //!    κ = [`EDGE_MARGIN`], the outputs' noise equalized to σ̂_max (row j scaled by σ̂_max/σ̂_j).
 //!    Only the output block carries noise; judging it after the inputs are projected out keeps
@@ -37,7 +42,8 @@ use crate::HankelError;
 pub const EXACT_RELATIVE: f64 = 1e-10;
 /// Depth of the Hankel matrix σ̂ is read from.
 pub const NOISE_DEPTH: usize = 6;
-/// Depth of the Hankel matrix the order is read from (deeper when the order nears pL/2).
+/// Past (and future) length s of the projection the order is read from (longer when the order
+/// nears sp/2).
 pub const ORDER_DEPTH: usize = 10;
 /// Noise singular values count up to this multiple of their edge.
 pub const EDGE_MARGIN: f64 = 1.3;
@@ -65,13 +71,13 @@ pub struct NoiseReport {
 /// The order as the noise edge decides it, with the numbers that decided it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OrderEvidence {
-    /// L.
+    /// s, the past and future length.
     pub depth: usize,
-    /// c′ = c − mL, the columns left once the inputs are projected out.
+    /// Columns (windows of length 2s) of the data matrix.
     pub columns: usize,
-    /// Singular values of the whitened outputs with the inputs projected out, non-increasing.
+    /// Singular values of the whitened projection Σ̂^{-1/2}L₃₂, non-increasing.
     pub singular_values: Vec<f64>,
-    /// The Marchenko–Pastur edge √c′(1 + √(pL/c′)) of pure noise.
+    /// The edge √(sp) + √(s(m + p)) of its noise part.
     pub edge: f64,
     /// Singular values above `margin`·`edge` count.
     pub margin: f64,
@@ -106,19 +112,16 @@ pub fn noise_report(data: &[Trajectory]) -> Result<NoiseReport, HankelError> {
             order: None,
         });
     }
-    let floor: Vec<f64> = first
-        .iter()
-        .zip(&rms)
-        .map(|(s, r)| s.max(EXACT_RELATIVE * r))
-        .collect();
-    let mut order_depth = fitting_depth(data, ORDER_DEPTH, m + p).unwrap_or(depth);
-    let mut order = order_edge(data, order_depth, (m, p), &floor)?;
-    // An order near pL/2 may be capped by the depth: look deeper while the data allow it.
-    while 2 * order.order >= p * order_depth {
-        match fitting_depth(data, 2 * order_depth, m + p) {
-            Some(deeper) if deeper > order_depth => {
-                order_depth = deeper;
-                order = order_edge(data, order_depth, (m, p), &floor)?;
+    let mut past = fitting_depth(data, 2 * ORDER_DEPTH, m + p)
+        .map(|l| (l / 2).max(1))
+        .unwrap_or(1);
+    let mut order = order_from_past(data, past, (m, p))?;
+    // An order near sp/2 may be capped by the length: look longer while the data allow it.
+    while 2 * order.order >= p * past {
+        match fitting_depth(data, 4 * past, m + p).map(|l| l / 2) {
+            Some(longer) if longer > past => {
+                past = longer;
+                order = order_from_past(data, past, (m, p))?;
             }
             _ => break,
         }
@@ -368,7 +371,9 @@ fn projected_outputs(
     })
 }
 
-/// The order from the noise edge at `depth`, the outputs whitened by `sigma` (step 2).
+/// The count of the whitened, input-projected outputs of col(U_L, Y_L) above their
+/// Marchenko–Pastur edge √c′(1 + √(pL/c′)) (c′ = c − mL), the outputs whitened by `sigma`:
+/// how many state directions the depth L shows, which gives the lag.
 fn order_edge(
     data: &[Trajectory],
     depth: usize,
@@ -380,24 +385,86 @@ fn order_edge(
     let cp = block.columns.saturating_sub(m * depth).max(1);
     let gamma = (p * depth) as f64 / cp as f64;
     let edge = (cp as f64).sqrt() * (1.0 + gamma.sqrt());
-    let order = block
-        .singular_values
-        .iter()
-        .take_while(|&&s| s > EDGE_MARGIN * edge && s > block.rounding)
-        .count();
-    let ratio = |k: usize| block.singular_values.get(k).map(|s| s / edge);
-    let last_kept_ratio = order.checked_sub(1).and_then(ratio);
-    Ok(OrderEvidence {
+    Ok(OrderEvidence::above_edge(
         depth,
-        columns: cp,
+        cp,
         edge,
-        margin: EDGE_MARGIN,
-        order,
-        last_kept_ratio,
-        first_dropped_ratio: ratio(order),
-        weak: last_kept_ratio.is_some_and(|r| r < WEAK_MODE),
-        singular_values: block.singular_values,
-    })
+        block.rounding,
+        block.singular_values,
+    ))
+}
+
+impl OrderEvidence {
+    /// The order counted as the singular values above `EDGE_MARGIN`·`edge` (and above `floor`),
+    /// with the ratios that say how clear the cut is.
+    fn above_edge(
+        depth: usize,
+        columns: usize,
+        edge: f64,
+        floor: f64,
+        singular_values: Vec<f64>,
+    ) -> Self {
+        let order = singular_values
+            .iter()
+            .take_while(|&&s| s > EDGE_MARGIN * edge && s > floor)
+            .count();
+        let ratio = |k: usize| singular_values.get(k).map(|s| s / edge);
+        let last_kept_ratio = order.checked_sub(1).and_then(ratio);
+        OrderEvidence {
+            depth,
+            columns,
+            edge,
+            margin: EDGE_MARGIN,
+            order,
+            last_kept_ratio,
+            first_dropped_ratio: ratio(order),
+            weak: last_kept_ratio.is_some_and(|r| r < WEAK_MODE),
+            singular_values,
+        }
+    }
+}
+
+/// The order from the whitened past projection at past length `past` (step 2 of the module
+/// docs). Cost: one QR of a columns × 2s(m + p) matrix and small decompositions.
+fn order_from_past(
+    data: &[Trajectory],
+    past: usize,
+    (m, p): (usize, usize),
+) -> Result<OrderEvidence, HankelError> {
+    let depth = 2 * past;
+    let mut ht = hankel_transposed(data, depth, RowLayout::FutureInputsFirst { past });
+    let c = ht.nrows();
+    let r = qr_r(ht.as_mut(), faer::Par::Seq);
+    let z = r.transpose();
+    let (sm, sp, k) = (past * m, past * p, past * (m + p));
+    let yf = sm + k;
+    let l32 = z.get(yf..yf + sp, sm..sm + k).to_owned();
+    let l33 = z.get(yf..yf + sp, yf..yf + sp);
+    let dof = c.saturating_sub(yf).max(1) as f64;
+    let mut cov = (l33 * l33.transpose()) * faer::Scale(1.0 / dof);
+    // A rounding floor keeps the whitening finite where some output combination is noise-free.
+    let trace = (0..sp).map(|i| cov[(i, i)]).sum::<f64>() / sp as f64;
+    for i in 0..sp {
+        cov[(i, i)] += EXACT_RELATIVE * trace + f64::MIN_POSITIVE;
+    }
+    let chol = cov
+        .llt(faer::Side::Lower)
+        .map_err(|_| ddgame_pinv::PinvError::NoConvergence)?;
+    let mut white = l32;
+    faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+        chol.L(),
+        white.as_mut(),
+        faer::Par::Seq,
+    );
+    let singular_values = ddgame_pinv::singular_values(white.as_ref())?;
+    let edge = (sp as f64).sqrt() + (k as f64).sqrt();
+    Ok(OrderEvidence::above_edge(
+        past,
+        c,
+        edge,
+        0.0,
+        singular_values,
+    ))
 }
 
 /// The order the noise edge finds at each depth L = 1, 2, … up to `max_depth`, stopping at the

@@ -301,7 +301,42 @@ pub fn game_shapes(max_horizon: usize) -> impl Strategy<Value = GameShape> {
 /// Noisy records: measurement noise on the outputs of a game's data (and of its initial window),
 /// as a researcher's record has it, for the noisy-data tests.
 pub mod noisy {
-    use ddgame_game::{gaussian_noise, Game, Trajectory};
+    use ddgame_game::{gaussian_noise, uniform_inputs, Game, Trajectory};
+    use faer::{Col, Mat};
+
+    /// `game` with its data replaced by one record of `samples` steps from its system, inputs
+    /// uniform on [−1, 1], with process noise w_t ~ N(0, process²) through a fixed channel G
+    /// (n × 1, entries ±1 alternating, so that every state is disturbed) and measurement noise
+    /// of `output`·RMS(clean outputs) on every output (the initial window stays exact). The
+    /// noise draws depend on `seed` only, so two calls that differ in the levels scale the same
+    /// draws. Returns the game and the clean one (same inputs, no noise).
+    pub fn noisy_record(
+        game: &Game,
+        samples: usize,
+        output: f64,
+        process: f64,
+        seed: u64,
+    ) -> (Game, Game) {
+        let sys = game.system.as_ref().expect("a game with its system");
+        let (n, m) = (sys.n(), sys.m());
+        let u = uniform_inputs(seed, samples, m, 1.0);
+        let channel = Mat::from_fn(n, 1, |i, _| if i % 2 == 0 { 1.0 } else { -1.0 });
+        let w = gaussian_noise(seed ^ 0x9e37, samples, 1, process);
+        let x0 = Col::zeros(n);
+        let (y, _) = sys.simulate_disturbed(
+            x0.as_ref(),
+            u.as_ref(),
+            Some((channel.as_ref(), w.as_ref())),
+        );
+        let (clean_y, _) = sys.simulate(x0.as_ref(), u.as_ref());
+        let mut clean = game.clone();
+        clean.data = vec![Trajectory::new(u.clone(), clean_y)];
+        let rms = output_rms(&clean);
+        let mut noisy = game.clone();
+        let e = gaussian_noise(seed ^ 0x7f4a, samples, sys.p(), output * rms);
+        noisy.data = vec![Trajectory::new(u, y + e)];
+        (noisy, clean)
+    }
 
     /// RMS of all offline outputs of `game`.
     pub fn output_rms(game: &Game) -> f64 {

@@ -53,13 +53,9 @@ pub fn identify(data: &[Trajectory], order: usize) -> Result<Model, HankelError>
     Ok(Model { a, b, c: cm, d })
 }
 
-/// (A, C) by PO-MOESP with past length `past`.
-fn moesp(
-    data: &[Trajectory],
-    order: usize,
-    past: usize,
-    (m, p): (usize, usize),
-) -> Result<(Mat<f64>, Mat<f64>), HankelError> {
+/// PO-MOESP's L₃₂: the future outputs' part explained by the past once the future inputs are
+/// removed (sp × s(m + p)).
+fn l32(data: &[Trajectory], past: usize, (m, p): (usize, usize)) -> Result<Mat<f64>, HankelError> {
     let depth = 2 * past;
     let mut ht = hankel_transposed(data, depth, RowLayout::FutureInputsFirst { past });
     let rows = ht.ncols();
@@ -72,8 +68,18 @@ fn moesp(
     let z = r.transpose();
     let (sm, sp) = (past * m, past * p);
     let yf = sm + past * (m + p);
-    let l32 = z.get(yf..yf + sp, sm..sm + past * (m + p)).to_owned();
-    let svd = l32
+    Ok(z.get(yf..yf + sp, sm..sm + past * (m + p)).to_owned())
+}
+
+/// (A, C) by PO-MOESP with past length `past`.
+fn moesp(
+    data: &[Trajectory],
+    order: usize,
+    past: usize,
+    (m, p): (usize, usize),
+) -> Result<(Mat<f64>, Mat<f64>), HankelError> {
+    let sp = past * p;
+    let svd = l32(data, past, (m, p))?
         .thin_svd()
         .map_err(|_| ddgame_pinv::PinvError::NoConvergence)?;
     if order > svd.S().dim() {
