@@ -23,6 +23,7 @@
 
 #![warn(missing_docs)]
 
+mod bootstrap;
 mod check;
 mod error;
 mod evaluate;
@@ -34,6 +35,10 @@ mod simulate;
 mod solve;
 mod sweep;
 
+pub use bootstrap::{
+    BootstrapDoc, BootstrapOptions, CostSpread, ReferenceCheck, BIAS_LEVEL, MAX_REPLICATES,
+    MIN_SEGMENTS,
+};
 pub use check::{check, CheckDoc, CheckOptions, ProbeDoc};
 pub use error::{Error, ErrorKind};
 pub use evaluate::{true_system, TrueHorizon, TrueSystemDoc};

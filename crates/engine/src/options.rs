@@ -61,6 +61,11 @@ pub struct DataOptions {
     /// the record explain it.
     #[cfg_attr(feature = "clap", arg(long))]
     pub strict_initial: bool,
+    /// The order n̂ and lag taken as known instead of read off the noise edge of noisy data
+    /// (a bootstrap's resamples keep the full record's); not a command-line flag.
+    #[cfg_attr(feature = "clap", arg(skip))]
+    #[serde(skip)]
+    pub order_lag: Option<(usize, usize)>,
 }
 
 /// The predictors and the initial window a data-driven command plays from.
@@ -84,6 +89,7 @@ impl Default for DataOptions {
             max_elements: DEFAULT_MAX_ELEMENTS,
             estimator: Estimator::Auto,
             strict_initial: false,
+            order_lag: None,
         }
     }
 }
@@ -124,6 +130,7 @@ impl DataOptions {
         let opts = EstimateOptions {
             rank: self.rank_options()?,
             estimator: self.estimator,
+            order_lag: self.order_lag,
         };
         let estimate = ddgame_hankel::estimate(&game.data, game.t_ini, t_max, &opts)
             .map_err(|e| Error::from(e).prefixed(arg))?;

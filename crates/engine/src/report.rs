@@ -64,6 +64,7 @@ pub fn report(
             t_max: opts.t_max,
             settings: opts.settings.clone(),
             data: opts.data.clone(),
+            ..Default::default()
         },
         progress,
     )?;

@@ -5,6 +5,7 @@ use ddgame_game::Game;
 use ddgame_hankel::{EstimateDoc, InitialAssessment};
 use serde::{Deserialize, Serialize};
 
+use crate::bootstrap::{bootstrap, BootstrapDoc, BootstrapOptions, Resampled, Sample};
 use crate::options::{own_values, positive};
 use crate::{DataOptions, Error};
 
@@ -33,6 +34,10 @@ pub struct SolveOptions {
     #[cfg_attr(feature = "clap", command(flatten))]
     #[serde(flatten)]
     pub data: DataOptions,
+    /// The spread of K_1, L_1 and J^{i*} over resamples of the record.
+    #[cfg_attr(feature = "clap", command(flatten))]
+    #[serde(flatten)]
+    pub bootstrap: BootstrapOptions,
 }
 
 impl Default for SolveOptions {
@@ -42,6 +47,7 @@ impl Default for SolveOptions {
             max_condition: DEFAULT_MAX_CONDITION,
             with_value: false,
             data: DataOptions::default(),
+            bootstrap: BootstrapOptions::default(),
         }
     }
 }
@@ -65,10 +71,51 @@ pub struct SolveDoc {
     pub initial: InitialAssessment,
     /// How the predictors were estimated: estimator, order, lag, noise report.
     pub estimate: EstimateDoc,
+    /// With `--bootstrap B`: the spread of K_1, L_1 and J^{i*} over resamples of the record.
+    #[serde(default)]
+    pub bootstrap: Option<BootstrapDoc>,
 }
 
 /// Algorithm 1 for `opts.horizon` stages at the game's initial window.
 pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
+    opts.bootstrap.check()?;
+    let mut doc = solve_once(game, opts)?;
+    doc.bootstrap = bootstrap(game, opts, &doc.estimate, &first_stage(&doc))?;
+    Ok(doc)
+}
+
+impl Resampled for SolveOptions {
+    fn bootstrap(&self) -> &BootstrapOptions {
+        &self.bootstrap
+    }
+    fn data(&self) -> &DataOptions {
+        &self.data
+    }
+    fn horizon(&self) -> usize {
+        self.horizon
+    }
+    fn sample(&self, game: &Game, data: DataOptions) -> Result<Sample, Error> {
+        let once = SolveOptions {
+            with_value: false,
+            data,
+            bootstrap: BootstrapOptions::default(),
+            ..self.clone()
+        };
+        solve_once(game, &once).map(|d| first_stage(&d))
+    }
+}
+
+/// K_1, L_1 and J^{i*} of a solve.
+fn first_stage(doc: &SolveDoc) -> Sample {
+    Sample {
+        k1: doc.stages[0].k.clone(),
+        l1: doc.stages[0].l.clone(),
+        cost: doc.cost.iter().map(|&c| Some(c)).collect(),
+    }
+}
+
+/// [`solve`] without the bootstrap.
+fn solve_once(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
     positive("--max-condition", opts.max_condition)?;
     let horizon = opts.horizon;
     let prep = opts
@@ -100,5 +147,6 @@ pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
         value: opts.with_value.then_some(eq.value),
         initial: prep.initial.clone(),
         estimate: prep.estimate.doc(),
+        bootstrap: None,
     })
 }

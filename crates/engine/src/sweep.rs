@@ -6,6 +6,7 @@ use ddgame_horizon::{sweep as run_sweep, HorizonResult, Method, SweepOptions as 
 use ddgame_oracle::{infinite_horizon, Dynamics, InfiniteOptions};
 use serde::{Deserialize, Serialize};
 
+use crate::bootstrap::{bootstrap, BootstrapDoc, BootstrapOptions, Resampled, Sample};
 use crate::options::{own_optional_values, positive};
 use crate::solve::DEFAULT_MAX_CONDITION;
 use crate::{DataOptions, Error};
@@ -98,6 +99,10 @@ pub struct SweepOptions {
     #[cfg_attr(feature = "clap", command(flatten))]
     #[serde(flatten)]
     pub data: DataOptions,
+    /// The spread of K_1(T), L_1(T) and J̃^i(T) at the last horizon over resamples of the record.
+    #[cfg_attr(feature = "clap", command(flatten))]
+    #[serde(flatten)]
+    pub bootstrap: BootstrapOptions,
 }
 
 /// The `sweep` document (interface.md names first).
@@ -129,11 +134,60 @@ pub struct SweepDoc {
     /// The policies played on the true system, when the file gives it with x1: each player's
     /// cost and ε-Nash gap there (`closed_loop_cost` is predictor-based).
     pub true_system: Option<crate::evaluate::TrueSystemDoc>,
+    /// With `--bootstrap B`: the spread of K_1(T), L_1(T) and J̃^i(T) at the last horizon over
+    /// resamples of the record.
+    #[serde(default)]
+    pub bootstrap: Option<BootstrapDoc>,
 }
 
 /// Algorithm 2 for T = 1..`opts.t_max`. `progress` is called once per horizon solved by the
 /// backward method (the command line draws a bar with it).
 pub fn sweep(
+    game: &Game,
+    opts: &SweepOptions,
+    progress: Option<&(dyn Fn() + Sync)>,
+) -> Result<SweepDoc, Error> {
+    opts.bootstrap.check()?;
+    let mut doc = sweep_once(game, opts, progress)?;
+    doc.bootstrap = bootstrap(game, opts, &doc.estimate, &last_horizon(&doc))?;
+    Ok(doc)
+}
+
+impl Resampled for SweepOptions {
+    fn bootstrap(&self) -> &BootstrapOptions {
+        &self.bootstrap
+    }
+    fn data(&self) -> &DataOptions {
+        &self.data
+    }
+    fn horizon(&self) -> usize {
+        self.t_max
+    }
+    fn sample(&self, game: &Game, data: DataOptions) -> Result<Sample, Error> {
+        let once = SweepOptions {
+            data,
+            bootstrap: BootstrapOptions::default(),
+            ..self.clone()
+        };
+        sweep_once(game, &once, None).map(|d| last_horizon(&d))
+    }
+}
+
+/// K_1(T), L_1(T) and J̃^i(T) at the last horizon of a sweep.
+fn last_horizon(doc: &SweepDoc) -> Sample {
+    let h = doc
+        .horizons
+        .last()
+        .expect("a sweep has at least one horizon");
+    Sample {
+        k1: h.k1.clone(),
+        l1: h.l1.clone(),
+        cost: h.closed_loop_cost.clone(),
+    }
+}
+
+/// [`sweep`] without the bootstrap.
+fn sweep_once(
     game: &Game,
     opts: &SweepOptions,
     progress: Option<&(dyn Fn() + Sync)>,
@@ -188,6 +242,7 @@ pub fn sweep(
         initial: prep.initial.clone(),
         estimate: prep.estimate.doc(),
         true_system,
+        bootstrap: None,
     })
 }
 

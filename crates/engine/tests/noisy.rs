@@ -9,27 +9,10 @@
 //! such data; over ten data sets per cell they are met in 80–90 % of the records (the study in
 //! docs/noisy-data.md).
 
-use std::path::Path;
+mod common;
 
-use ddgame_engine::{simulate, sweep, SimulateOptions, SweepDoc, SweepOptions};
-use ddgame_game::problem::ProblemFile;
-
-fn noisy_paper(samples: usize, sigma: f64, seed: u64) -> ddgame_game::Game {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/paper/system.json");
-    let file = ProblemFile::read(&path).unwrap();
-    let opts = SimulateOptions {
-        lengths: vec![samples],
-        seed,
-        initial_state: Some(vec![-1.0, -1.0, -1.0]),
-        keep_initial_inputs: true,
-        output_noise: sigma,
-        ..Default::default()
-    };
-    simulate(file, &opts)
-        .unwrap()
-        .into_game(Path::new("."))
-        .unwrap()
-}
+use common::noisy_paper;
+use ddgame_engine::{sweep, SweepDoc, SweepOptions};
 
 fn learned_policy(doc: &SweepDoc) -> (f64, f64) {
     let h = &doc

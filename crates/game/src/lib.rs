@@ -140,6 +140,15 @@ impl Trajectory {
     pub fn is_empty(&self) -> bool {
         self.u.nrows() == 0
     }
+
+    /// The samples `rows` (within `0..len()`) as a trajectory of their own.
+    pub fn segment(&self, rows: std::ops::Range<usize>) -> Trajectory {
+        let len = rows.end - rows.start;
+        Trajectory::new(
+            self.u.as_ref().subrows(rows.start, len),
+            self.y.as_ref().subrows(rows.start, len),
+        )
+    }
 }
 
 /// The initial window: T_ini rows of inputs and outputs, oldest first (u_{−T_ini+1} … u_0).

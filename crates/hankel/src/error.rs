@@ -4,7 +4,7 @@ use thiserror::Error;
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum HankelError {
     /// Fewer Hankel columns than the rank Assumption 1 needs at this depth.
-    #[error("not enough data at L = {depth}: H_L has {columns} columns but rank mL + n = {needed} is needed ({} more columns)", .needed - .columns)]
+    #[error("not enough data at L = {depth}: H_L has {columns} columns but rank mL + n = {needed} is needed ({} more columns: as many more samples in one trajectory)", .needed - .columns)]
     NotEnoughData {
         /// L, the depth of the Hankel matrix.
         depth: usize,

@@ -62,6 +62,10 @@ pub struct EstimateOptions {
     pub rank: RankOptions,
     /// The estimator.
     pub estimator: Estimator,
+    /// The order n̂ and lag taken as known instead of read off the noise edge (noisy data
+    /// only): a bootstrap's resamples repeat segments, which colours their noise, so they keep
+    /// the full record's structure.
+    pub order_lag: Option<(usize, usize)>,
 }
 
 /// The predictors and the evidence behind them.
@@ -191,29 +195,11 @@ fn noisy_estimate(
     noise: NoiseReport,
 ) -> Result<Estimate, HankelError> {
     let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
-    let evidence = noise
-        .order
-        .as_ref()
-        .expect("noisy data have an order decision");
-    let n = evidence.order;
     let mut warnings = Vec::new();
-    if evidence.weak {
-        warnings.push(format!(
-            "weak mode: the order n̂ = {n} rests on a singular value only {:.2}× the noise edge (margin {}); with fewer samples or more noise it would be read as {}",
-            evidence.last_kept_ratio.unwrap_or(0.0),
-            evidence.margin,
-            n.saturating_sub(1)
-        ));
-    }
-    let lag = noisy_lag(data, &noise, n, evidence.depth.max(t_ini))?.ok_or_else(|| {
-        HankelError::OrderUndetermined {
-            depth: evidence.depth,
-            detail: format!(
-                "the noise edge finds order {n} at L = {} but no shallower depth reaches it",
-                evidence.depth
-            ),
-        }
-    })?;
+    let (n, lag) = match opts.order_lag {
+        Some(given) => given,
+        None => order_and_lag(data, t_ini, &noise, &mut warnings)?,
+    };
     if t_ini < lag {
         return Err(HankelError::TIniBelowLag { t_ini, lag });
     }
@@ -261,6 +247,39 @@ fn noisy_estimate(
         model,
         warnings,
     })
+}
+
+/// The order n̂ from the noise edge (with a warning when its weakest mode sits near the edge)
+/// and the lag: the shallowest depth at which the edge finds n̂.
+fn order_and_lag(
+    data: &[Trajectory],
+    t_ini: usize,
+    noise: &NoiseReport,
+    warnings: &mut Vec<String>,
+) -> Result<(usize, usize), HankelError> {
+    let evidence = noise
+        .order
+        .as_ref()
+        .expect("noisy data have an order decision");
+    let n = evidence.order;
+    if evidence.weak {
+        warnings.push(format!(
+            "weak mode: the order n̂ = {n} rests on a singular value only {:.2}× the noise edge (margin {}); with fewer samples or more noise it would be read as {}",
+            evidence.last_kept_ratio.unwrap_or(0.0),
+            evidence.margin,
+            n.saturating_sub(1)
+        ));
+    }
+    let lag = noisy_lag(data, noise, n, evidence.depth.max(t_ini))?.ok_or_else(|| {
+        HankelError::OrderUndetermined {
+            depth: evidence.depth,
+            detail: format!(
+                "the noise edge finds order {n} at L = {} but no shallower depth reaches it",
+                evidence.depth
+            ),
+        }
+    })?;
+    Ok((n, lag))
 }
 
 /// The predictors of a non-default estimator of order `n`. `cut`: the predictors already made
