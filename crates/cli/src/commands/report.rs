@@ -67,6 +67,21 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
         if c.initial_consistent { "consistent" } else { "INCONSISTENT" },
         c.initial_residual
     ));
+    let noise = &s.estimate.noise;
+    if !noise.exact {
+        let sigma: Vec<String> = noise.sigma.iter().map(|v| format!("{v:.2e}")).collect();
+        let snr: Vec<String> = noise
+            .snr_db
+            .iter()
+            .map(|v| v.map_or("–".into(), |v| format!("{v:.0}")))
+            .collect();
+        out.push_str(&format!(
+            "noise: σ̂ = [{}] per output (SNR [{}] dB); estimator {:?}\n",
+            sigma.join(", "),
+            snr.join(", "),
+            s.estimate.estimator
+        ));
+    }
     for w in &c.warnings {
         out.push_str(&format!("warning: {w}\n"));
     }
@@ -102,7 +117,11 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
             }
         }
     }
-    out.push_str("closed-loop cost J̃^i(T):\n");
+    out.push_str(if noise.exact {
+        "closed-loop cost J̃^i(T):\n"
+    } else {
+        "closed-loop cost J̃^i(T), on the predictors (under noise the true system's may differ):\n"
+    });
     for (i, pl) in game.players.iter().enumerate() {
         let show = |x: Option<f64>| {
             x.map(|v| format!("{v:.6}"))
@@ -123,6 +142,25 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
             last.horizon,
             show(last.closed_loop_cost[i])
         ));
+    }
+    if let Some(ts) = &s.true_system {
+        out.push_str("on the true system: each player's cost and ε-Nash gap (the most a deviation saves)\n");
+        for (i, pl) in game.players.iter().enumerate() {
+            let at = |t: usize| {
+                let h = &ts.horizons[t - 1];
+                match (h.cost[i], h.regret[i]) {
+                    (Some(c), Some(r)) => format!("{c:.6} (gap {r:.1e})"),
+                    _ => "unbounded".into(),
+                }
+            };
+            out.push_str(&format!(
+                "  {:<10} T = {pick}: {}   T = {}: {}\n",
+                pl.name,
+                at(pick),
+                last.horizon,
+                at(last.horizon)
+            ));
+        }
     }
     let divergent: Vec<String> = s
         .horizons
