@@ -1,11 +1,11 @@
 """A noise study on a Dask LocalCluster: the paper's problem with white noise added to the
 offline outputs in numpy, three noise levels × a dozen seeds, each swept to T = 20 on a
-2-worker cluster, gathered into one pandas frame and summarized.
+2-worker cluster with default options (the engine estimates the noise level and decides ranks
+against it), gathered into one pandas frame and summarized.
 
     python python/examples/noise_study.py
 """
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +15,7 @@ import ddgame
 from ddgame import batch
 
 ROOT = Path(__file__).resolve().parents[2]
-LEVELS = [1e-4, 1e-3, 3e-3]
+LEVELS = [1e-2, 3e-2, 1e-1]
 SEEDS = range(12)
 T_MAX = 20
 
@@ -30,14 +30,7 @@ def noisy(path: str, sigma: float, seed: int) -> ddgame.Problem:
 
 def main() -> None:
     path = str(ROOT / "testdata" / "paper" / "problem.json")
-    samples = sum(u.shape[0] for u, _ in ddgame.load(path).data)
-    # Rank decisions at the noise floor of the largest level: about 1.5·sqrt(columns)·σ.
-    study = batch.Sweep(
-        T_MAX,
-        steps=500,
-        rank_abs_tol=1.5 * math.sqrt(samples) * max(LEVELS),
-        project_initial=True,
-    )
+    study = batch.Sweep(T_MAX, steps=500)
     tasks = [batch.Task(noisy, path, sigma=s, seed=k) for s in LEVELS for k in SEEDS]
     with (
         LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=":0") as cluster,
