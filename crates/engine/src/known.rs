@@ -13,17 +13,14 @@ use crate::Error;
 /// Options of `known`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "clap", derive(clap::Args))]
+#[cfg_attr(
+    feature = "clap",
+    command(group(clap::ArgGroup::new("span").required(true).args(["horizon", "infinite"])))
+)]
 #[serde(default)]
 pub struct KnownOptions {
     /// T, the number of stages.
-    #[cfg_attr(
-        feature = "clap",
-        arg(
-            long,
-            conflicts_with = "infinite",
-            required_unless_present = "infinite"
-        )
-    )]
+    #[cfg_attr(feature = "clap", arg(long, conflicts_with = "infinite"))]
     pub horizon: Option<usize>,
     /// The infinite-horizon equilibrium associated with the limiting matrices.
     #[cfg_attr(feature = "clap", arg(long))]
@@ -31,7 +28,7 @@ pub struct KnownOptions {
     /// Convergence tolerance of the infinite-horizon iteration.
     #[cfg_attr(
         feature = "clap",
-        arg(long, default_value_t = 1e-12, allow_negative_numbers = true)
+        arg(long, default_value = "1e-12", allow_negative_numbers = true)
     )]
     pub tol: f64,
     /// Iteration limit of the infinite-horizon iteration.

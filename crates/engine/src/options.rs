@@ -40,7 +40,12 @@ pub struct DataOptions {
     /// Largest relative residual of col(u_ini, y_ini) off the behavior of the data.
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_name = "TOL", default_value_t = DEFAULT_INITIAL_TOL, allow_negative_numbers = true)
+        arg(
+            long,
+            value_name = "TOL",
+            default_value = "1e-6",
+            allow_negative_numbers = true
+        )
     )]
     pub initial_tol: f64,
     /// Project inconsistent initial data onto the behavior instead of refusing them.

@@ -25,7 +25,7 @@ pub struct PlayOptions {
     /// H̄ counts as singular above this condition number κ₁.
     #[cfg_attr(
         feature = "clap",
-        arg(long, default_value_t = DEFAULT_MAX_CONDITION, allow_negative_numbers = true)
+        arg(long, default_value = "1e12", allow_negative_numbers = true)
     )]
     pub max_condition: f64,
     /// How the data are judged.

@@ -66,7 +66,7 @@ pub struct SweepSettings {
     /// H̃_t counts as singular above this condition number κ₁.
     #[cfg_attr(
         feature = "clap",
-        arg(long, default_value_t = DEFAULT_MAX_CONDITION, allow_negative_numbers = true)
+        arg(long, default_value = "1e12", allow_negative_numbers = true)
     )]
     pub max_condition: f64,
 }

@@ -169,12 +169,16 @@ pub fn sweep(
             changes[t - 1],
             opts.tol
         ),
-        None => format!(
-            "not converged: the sweep reached T_max = {} with max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ still above ε = {} (last {:.3e})",
-            opts.t_max,
-            opts.tol,
-            changes.last().copied().unwrap_or(f64::NAN)
-        ),
+        None => match changes.iter().rev().find(|c| !c.is_nan()) {
+            Some(last) => format!(
+                "not converged: the sweep reached T_max = {} with max_i ‖K^i_1(T) − K^i_1(T+1)‖₂ still above ε = {} (last {last:.3e})",
+                opts.t_max, opts.tol
+            ),
+            None => format!(
+                "not converged: T_max = {} leaves no two horizons to compare (the test needs T_max ≥ 2)",
+                opts.t_max
+            ),
+        },
     };
     if let (Some(t), Some(u)) = (selected, settled) {
         if u != t {

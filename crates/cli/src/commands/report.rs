@@ -45,7 +45,9 @@ pub fn run(a: ReportArgs, quiet: bool) -> Result<(), CliError> {
     let json = a.out_dir.join("report.json");
     crate::output::emit("report", &doc, Some(&json), crate::output::Format::Json)?;
     written.insert(0, json);
-    print!("{}", summary(&game, &doc, &written));
+    if !quiet {
+        print!("{}", summary(&game, &doc, &written));
+    }
     Ok(())
 }
 
@@ -76,19 +78,19 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
             .map(|v| v.map_or("–".into(), |v| format!("{v:.0}")))
             .collect();
         out.push_str(&format!(
-            "noise: σ̂ = [{}] per output (SNR [{}] dB); estimator {:?}\n",
+            "noise: σ̂ = [{}] per output (SNR [{}] dB); estimator {}\n",
             sigma.join(", "),
             snr.join(", "),
-            s.estimate.estimator
+            format!("{:?}", s.estimate.estimator).to_lowercase()
         ));
     }
     for w in &c.warnings {
         out.push_str(&format!("warning: {w}\n"));
     }
     out.push_str(&format!(
-        "sweep T = 1..{} ({:?}): {}\n",
+        "sweep T = 1..{} ({}): {}\n",
         s.horizons.len(),
-        s.method,
+        format!("{:?}", s.method).to_lowercase(),
         s.message
     ));
     // Show the strategy where the gains have settled; Algorithm 2's first stop may be early.
@@ -144,7 +146,9 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
         ));
     }
     if let Some(ts) = &s.true_system {
-        out.push_str("on the true system: each player's cost and ε-Nash gap (the most a deviation saves)\n");
+        out.push_str(
+            "on the true system: each player's cost and ε-Nash gap (the most a deviation saves)\n",
+        );
         for (i, pl) in game.players.iter().enumerate() {
             let at = |t: usize| {
                 let h = &ts.horizons[t - 1];

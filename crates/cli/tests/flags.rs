@@ -1,0 +1,107 @@
+//! The command line's flags as a new user meets them: defaults shown as written in the docs and
+//! equal to the library's, `known`'s two modes both named, `--quiet` for `report`, and the
+//! words of the summary the same as the flags'.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use clap::Parser;
+use ddgame_cli::commands::{Cli, Command as Sub};
+use ddgame_engine::{SolveOptions, SweepOptions};
+
+const BIN: &str = env!("CARGO_BIN_EXE_ddgame");
+
+fn paper() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/paper/problem.json")
+}
+
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(BIN).args(args).output().expect("ddgame runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn flag_defaults_are_the_library_defaults() {
+    let cli = Cli::try_parse_from(["ddgame", "solve", "f.json", "--horizon", "3"]).unwrap();
+    let Sub::Solve(a) = cli.command else {
+        panic!("solve")
+    };
+    assert_eq!(
+        a.opts,
+        SolveOptions {
+            horizon: 3,
+            ..Default::default()
+        }
+    );
+    let cli = Cli::try_parse_from(["ddgame", "sweep", "f.json", "--t-max", "4"]).unwrap();
+    let Sub::Sweep(a) = cli.command else {
+        panic!("sweep")
+    };
+    assert_eq!(
+        a.opts,
+        SweepOptions {
+            t_max: 4,
+            ..Default::default()
+        }
+    );
+}
+
+#[test]
+fn help_prints_defaults_in_scientific_notation() {
+    let (code, help, _) = run(&["solve", "--help"]);
+    assert_eq!(code, 0);
+    assert!(help.contains("[default: 1e12]"), "{help}");
+    assert!(help.contains("[default: 1e-6]"), "{help}");
+    let (_, help, _) = run(&["known", "--help"]);
+    assert!(help.contains("[default: 1e-12]"), "{help}");
+}
+
+#[test]
+fn known_without_a_mode_names_both() {
+    let (code, _, err) = run(&["known", paper().to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--horizon") && err.contains("--infinite"),
+        "{err}"
+    );
+}
+
+#[test]
+fn one_horizon_has_nothing_to_compare_and_says_so() {
+    let (code, out, _) = run(&["sweep", paper().to_str().unwrap(), "--t-max", "1"]);
+    assert_eq!(code, 0);
+    assert!(!out.contains("NaN"), "{out}");
+    assert!(out.contains("the test needs T_max ≥ 2"), "{out}");
+}
+
+#[test]
+fn report_summary_speaks_the_flags_words_and_quiet_silences_it() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("flags_report");
+    let d = dir.to_str().unwrap();
+    let (code, out, _) = run(&[
+        "report",
+        paper().to_str().unwrap(),
+        "--t-max",
+        "5",
+        "--out-dir",
+        d,
+    ]);
+    assert_eq!(code, 0);
+    assert!(out.contains("sweep T = 1..5 (window)"), "{out}");
+    let (code, out, _) = run(&[
+        "--quiet",
+        "report",
+        paper().to_str().unwrap(),
+        "--t-max",
+        "5",
+        "--out-dir",
+        d,
+    ]);
+    assert_eq!(code, 0);
+    assert_eq!(out, "");
+    assert!(dir.join("report.json").is_file());
+}
