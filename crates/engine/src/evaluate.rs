@@ -9,10 +9,10 @@
 //! deviation of that player saves while the others keep the learned policy
 //! ([`ddgame_verify::infinite_regret`]).
 
-use ddgame_game::{mat_from_rows, Game};
+use ddgame_game::{mat_from_rows, Game, System};
 use ddgame_horizon::HorizonResult;
-use ddgame_verify::{consistent_window, infinite_regret, window_on_system};
-use faer::Col;
+use ddgame_verify::{consistent_window, infinite_regret, window_on_system, Regret, VerifyError};
+use faer::{Col, ColRef, Mat};
 use serde::{Deserialize, Serialize};
 
 use crate::options::own_optional_values;
@@ -56,28 +56,14 @@ pub fn true_system(
     if game.costs().varying_reference().is_some() {
         return Ok(None);
     }
-    let window = consistent_window(
-        sys,
-        game.t_ini,
-        x1.as_ref(),
-        game.initial.u.as_ref(),
-        game.initial.y.as_ref(),
-    );
-    let joint = window_on_system(sys, game.t_ini, None);
-    let xi1 = joint.start(x1.as_ref(), window.as_ref());
+    let window = system_window(game, sys, x1.as_ref());
     let out = horizons
         .iter()
         .map(|h| {
             let k = mat_from_rows(&h.k1, window.nrows());
             let l = Col::from_fn(h.l1.len(), |i| h.l1[i]);
-            let regrets = infinite_regret(
-                joint.dynamics(),
-                game.costs(),
-                joint.lift(k.as_ref()).as_ref(),
-                l.as_ref(),
-                xi1.as_ref(),
-            )
-            .map_err(|e| Error::numerical(format!("T = {}: {e}", h.horizon)))?;
+            let regrets = regret_on_system(game, sys, x1.as_ref(), &window, &k, &l)
+                .map_err(|e| Error::numerical(format!("T = {}: {e}", h.horizon)))?;
             let mut cost: Vec<Option<f64>> = regrets.iter().map(|r| r.cost).collect();
             own_optional_values(game, &mut cost);
             Ok(TrueHorizon {
@@ -92,4 +78,36 @@ pub fn true_system(
         window: window.iter().copied().collect(),
         horizons: out,
     }))
+}
+
+/// The window the true system gives at x1: the recorded inputs and their noise-free outputs.
+pub(crate) fn system_window(game: &Game, sys: &System, x1: ColRef<'_, f64>) -> Col<f64> {
+    consistent_window(
+        sys,
+        game.t_ini,
+        x1,
+        game.initial.u.as_ref(),
+        game.initial.y.as_ref(),
+    )
+}
+
+/// Each player's infinite-horizon regret of the window policy u = K z + L played on the true
+/// system from x1 and `window` (minimization convention).
+pub(crate) fn regret_on_system(
+    game: &Game,
+    sys: &System,
+    x1: ColRef<'_, f64>,
+    window: &Col<f64>,
+    k: &Mat<f64>,
+    l: &Col<f64>,
+) -> Result<Vec<Regret>, VerifyError> {
+    let joint = window_on_system(sys, game.t_ini, None);
+    let xi1 = joint.start(x1, window.as_ref());
+    infinite_regret(
+        joint.dynamics(),
+        game.costs(),
+        joint.lift(k.as_ref()).as_ref(),
+        l.as_ref(),
+        xi1.as_ref(),
+    )
 }

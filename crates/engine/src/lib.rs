@@ -1,7 +1,7 @@
 //! # ddgame-engine — the commands of ddgame as library calls
 //!
 //! The top of ddgame's library stack, shared by the `ddgame` command line and the Python
-//! package: each command (`check`, `solve`, `known`, `sweep`, `play`, `simulate`, `report`)
+//! package: each command (`check`, `solve`, `known`, `sweep`, `play`, `verify`, `simulate`, `report`)
 //! is one function from a validated [`Game`](ddgame_game::Game) and an options struct to a
 //! result document. The option fields are the command line's flags (`rank_tol` is
 //! `--rank-tol`, with the same defaults), the documents are what the command line prints as
@@ -33,6 +33,7 @@ mod report;
 mod simulate;
 mod solve;
 mod sweep;
+mod verify;
 
 pub use check::{check, CheckDoc, CheckOptions, ProbeDoc};
 pub use error::{Error, ErrorKind};
@@ -44,6 +45,10 @@ pub use report::{report, ReportDoc, ReportOptions};
 pub use simulate::{simulate, ProcessChannel, SimulateOptions};
 pub use solve::{solve, SolveDoc, SolveOptions, DEFAULT_MAX_CONDITION};
 pub use sweep::{known_cost, sweep, SweepDoc, SweepMethod, SweepOptions, SweepSettings};
+pub use verify::{
+    read_profile, verify, verify_profile, Certificate, GameKind, PlayerRegret, Profile,
+    ProfileSource, ProfileStage, VerifyDoc, VerifyOptions,
+};
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;
