@@ -19,6 +19,7 @@ pub mod show;
 pub mod simulate;
 pub mod solve;
 pub mod sweep;
+pub mod verify;
 
 /// Feedback Nash equilibria of LQ games with unknown dynamics, from offline input/output data.
 #[derive(Parser, Debug)]
@@ -54,6 +55,7 @@ impl Cli {
             Command::Known(a) => a.out.format == Some(Format::Json),
             Command::Sweep(a) => a.out.format == Some(Format::Json),
             Command::Play(a) => a.out.format == Some(Format::Json),
+            Command::Verify(a) => a.out.format == Some(Format::Json),
             _ => false,
         };
         if json_output || self.error_format == ErrorFormatArg::Json {
@@ -79,6 +81,9 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Receding-horizon play with one horizon per player.
     Play(play::PlayArgs),
+    /// The Nash certificate: each player's regret against a profile (Algorithm 1's equilibrium,
+    /// the receding-horizon profile, or a profile file).
+    Verify(verify::VerifyArgs),
     /// The main job: check, sweep, known costs, figures and a JSON report, with a summary.
     Report(report::ReportArgs),
     /// Print a bincode result file as JSON.
@@ -94,6 +99,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Known(a) => known::run(a),
         Command::Sweep(a) => sweep::run(a, cli.quiet),
         Command::Play(a) => play::run(a),
+        Command::Verify(a) => verify::run(a, cli.quiet),
         Command::Report(a) => report::run(a, cli.quiet),
         Command::Show(a) => show::run(a),
     }
@@ -142,6 +148,7 @@ pub fn decode_any(kind: &str, payload: &[u8]) -> Result<serde_json::Value, CliEr
         "known-infinite" => as_json::<ddgame_oracle::KnownInfinite>(payload),
         "sweep" => as_json::<ddgame_engine::SweepDoc>(payload),
         "play" => as_json::<ddgame_horizon::Play>(payload),
+        "verify" => as_json::<ddgame_engine::VerifyDoc>(payload),
         "report" => as_json::<ddgame_engine::ReportDoc>(payload),
         other => Err(CliError::input(format!("unknown result kind {other:?}"))),
     }
