@@ -70,7 +70,7 @@ fn report_draws_with_the_figure_flags() {
         "14",
         "--quiet",
     ]);
-    for f in ["gains", "costs", "singular_values"] {
+    for f in ["gains", "costs", "singular_values", "nash_gap"] {
         assert_eq!(png_size(&dir.join(format!("{f}.png"))), (480, 360), "{f}");
         assert!(
             svg(&dir.join(format!("{f}.svg"))).contains("font-size=\"14\""),
@@ -94,6 +94,11 @@ fn report_draws_with_the_figure_flags() {
     }
     // The singular values at lag + 1, the depth that decides the order.
     assert!(svg(&dir.join("singular_values.svg")).contains("H₃ (depth L = 3 = lag + 1)"));
+    // ε(T) of the receding-horizon policies on the true system, each player's curve.
+    let gap = svg(&dir.join("nash_gap.svg"));
+    for t in ["ε¹(T)", "ε²(T)", "(log scale)"] {
+        assert!(gap.contains(t), "nash_gap.svg lacks {t:?}");
+    }
     // Nothing but the figures and the report.
     let mut names: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()
@@ -107,6 +112,8 @@ fn report_draws_with_the_figure_flags() {
             "costs.svg",
             "gains.png",
             "gains.svg",
+            "nash_gap.png",
+            "nash_gap.svg",
             "report.json",
             "singular_values.png",
             "singular_values.svg"

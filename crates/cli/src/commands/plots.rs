@@ -216,3 +216,40 @@ pub fn sweep_figures(
     );
     Ok(written)
 }
+
+/// The ε-Nash gap against T: each player's regret relative to its cost, regret^i/|J^i|, of the
+/// receding-horizon policy of each horizon played on the true system (`true_system` of the
+/// sweep); nothing when the sweep has no true-system certificate (no `system` with `x1`).
+pub fn nash_gap(
+    dir: &Path,
+    game: &ddgame_game::Game,
+    doc: &ddgame_engine::SweepDoc,
+    args: &FigureArgs,
+) -> Result<Vec<PathBuf>, CliError> {
+    let Some(truth) = &doc.true_system else {
+        return Ok(Vec::new());
+    };
+    create_dir(dir)?;
+    let data = fig::NashGapData {
+        horizons: truth.horizons.iter().map(|h| h.horizon).collect(),
+        players: game
+            .players
+            .iter()
+            .enumerate()
+            .map(|(i, pl)| fig::PlayerGap {
+                name: pl.name.clone(),
+                gap: truth
+                    .horizons
+                    .iter()
+                    .map(|h| h.relative_regret[i])
+                    .collect(),
+            })
+            .collect(),
+        tolerance: None,
+        selected_horizon: doc.selected_horizon,
+        settled_horizon: doc.settled_horizon,
+    };
+    fig::nash_gap(&data, &args.options())
+        .and_then(|f| f.write(&dir.join("nash_gap")))
+        .map_err(figure_error)
+}

@@ -35,6 +35,9 @@ pub fn run(a: ReportArgs, quiet: bool) -> Result<(), CliError> {
     std::fs::create_dir_all(&a.out_dir)
         .map_err(|e| CliError::input(format!("--out-dir {}: {e}", a.out_dir.display())))?;
     let mut written = super::plots::sweep_figures(&a.out_dir, &game, &doc.sweep, &a.figure)?;
+    written.extend(super::plots::nash_gap(
+        &a.out_dir, &game, &doc.sweep, &a.figure,
+    )?);
     written.extend(super::plots::singular_values(
         &a.out_dir,
         &rank,
