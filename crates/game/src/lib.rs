@@ -20,7 +20,7 @@ mod error;
 mod matrix;
 pub mod problem;
 mod signal;
-mod source;
+pub mod source;
 mod system;
 mod validate;
 

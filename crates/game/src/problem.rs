@@ -3,7 +3,6 @@
 //! Structural errors (wrong types, unknown fields) come back as [`GameError::Syntax`] with the
 //! JSON path of the offending value; rule violations as [`GameError::Invalid`] naming the field.
 
-use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -169,52 +168,58 @@ impl ProblemFile {
             return Ok(file);
         }
         let de = &mut serde_json::Deserializer::from_str(text);
-        serde_path_to_error::deserialize(de).map_err(|e| {
+        let syntax = |path: String, inner: serde_json::Error| GameError::Syntax {
+            path: if path == "." || path == "?" {
+                "problem file".into()
+            } else {
+                path
+            },
+            line: inner.line(),
+            column: inner.column(),
+            message: clean_serde_message(&inner.to_string()),
+        };
+        let file: ProblemFile = serde_path_to_error::deserialize(&mut *de).map_err(|e| {
             let path = e.path().to_string();
-            let inner = e.into_inner();
-            GameError::Syntax {
-                path: if path == "." || path == "?" {
-                    "problem file".into()
-                } else {
-                    path
-                },
-                line: inner.line(),
-                column: inner.column(),
-                message: clean_serde_message(&inner.to_string()),
-            }
-        })
+            syntax(path, e.into_inner())
+        })?;
+        // The whole document parsed, so what made the first parse fail follows it: trailing
+        // characters, such as a second JSON document. A problem file is one document.
+        match de.end() {
+            Ok(()) => Ok(file),
+            Err(e) => Err(GameError::Syntax {
+                path: "problem file".into(),
+                line: e.line(),
+                column: e.column(),
+                message: "trailing characters after the problem document (a problem file is \
+                          one JSON document)"
+                    .into(),
+            }),
+        }
     }
 
     /// Reads and parses a problem file.
     pub fn read(path: &Path) -> Result<ProblemFile, GameError> {
-        let io = |e: std::io::Error| GameError::Io {
+        let io = |message: String| GameError::Io {
             path: path.display().to_string(),
-            message: e.to_string(),
+            message,
         };
-        let meta = std::fs::metadata(path).map_err(io)?;
-        if meta.len() > MAX_FILE_BYTES {
-            return Err(GameError::Io {
-                path: path.display().to_string(),
-                message: format!(
-                    "file is {} bytes, more than the {} bytes allowed",
-                    meta.len(),
-                    MAX_FILE_BYTES
-                ),
-            });
+        // One open, a regular file only, and a read bounded whatever size the file reports.
+        let bytes = source::read_input(path, MAX_FILE_BYTES).map_err(io)?;
+        if bytes.starts_with(b"\xEF\xBB\xBF") {
+            return Err(io(
+                "starts with a UTF-8 byte-order mark (BOM); a problem file is JSON, which has \
+                 none: save it as UTF-8 without a BOM"
+                    .into(),
+            ));
         }
-        // A pipe or a device reports length 0: the read itself is bounded as well.
-        let mut text = String::new();
-        std::fs::File::open(path)
-            .map_err(io)?
-            .take(MAX_FILE_BYTES + 1)
-            .read_to_string(&mut text)
-            .map_err(io)?;
-        if text.len() as u64 > MAX_FILE_BYTES {
-            return Err(GameError::Io {
-                path: path.display().to_string(),
-                message: format!("file holds more than the {MAX_FILE_BYTES} bytes allowed"),
-            });
-        }
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let at = e.utf8_error().valid_up_to();
+            let line = 1 + e.as_bytes()[..at].iter().filter(|&&b| b == b'\n').count();
+            io(format!(
+                "is not UTF-8 text (byte 0x{:02x} at offset {at}, line {line})",
+                e.as_bytes()[at]
+            ))
+        })?;
         ProblemFile::from_json(&text)
     }
 
@@ -380,6 +385,7 @@ fn trajectory(
             let (Some(uc), Some(yc)) = (&spec.u_columns, &spec.y_columns) else {
                 return Err(GameError::invalid(field("file"), "a data file needs both \"u_columns\" and \"y_columns\""));
             };
+            file_name(&field("file"), file)?;
             source::read_columns(&base.join(file), file, uc, yc, m, p)?
         }
         _ => {
@@ -410,8 +416,23 @@ fn matrix_source(
 ) -> Result<faer::Mat<f64>, GameError> {
     match spec {
         MatrixSpec::Inline(rows) => matrix(field, rows, ncols),
-        MatrixSpec::File(name) => source::read_matrix(&base.join(name), name, ncols),
+        MatrixSpec::File(name) => {
+            file_name(field, name)?;
+            source::read_matrix(&base.join(name), name, ncols)
+        }
     }
+}
+
+/// Refuses a data-file name that names no file (the folder of the problem file would be read).
+fn file_name(field: &str, name: &str) -> Result<(), GameError> {
+    if name.trim().is_empty() {
+        return Err(GameError::invalid(
+            field,
+            "the data-file name is empty: give a file name (relative to the problem file's \
+             folder) or the rows inline",
+        ));
+    }
+    Ok(())
 }
 
 fn system(spec: &SystemSpec) -> Result<System, GameError> {

@@ -292,47 +292,140 @@ fn list_names(names: &[String]) -> String {
     s
 }
 
-/// Opens a data file and returns it with its length, refusing files above [`MAX_FILE_BYTES`].
+/// Opens a data file and returns it with its length, refusing what is not a regular file and
+/// files above [`MAX_FILE_BYTES`] ([`open_input`]).
 fn open(path: &Path, name: &str) -> Result<(File, u64), GameError> {
-    let cannot =
-        |e: std::io::Error| whole_file(name, format!("cannot read {}: {e}", path.display()));
-    let file = File::open(path).map_err(cannot)?;
-    let meta = file.metadata().map_err(cannot)?;
-    if meta.is_dir() {
-        return Err(whole_file(
-            name,
-            format!("cannot read {}: it is a directory", path.display()),
-        ));
+    open_input(path, MAX_FILE_BYTES)
+        .map_err(|e| whole_file(name, format!("cannot read {}: {e}", path.display())))
+}
+
+// ---------------------------------------------------------------------------------------------
+// Inputs and outputs: every file ddgame reads or writes goes through these.
+
+/// Opens `path` for reading, once, and returns it with its length when it is a regular file of
+/// at most `limit` bytes. A FIFO, a device, a socket or a folder is refused without reading
+/// from it (on Unix the file is opened non-blocking, so a FIFO without a writer does not hang
+/// the open). The message names no file: callers put the name in front.
+///
+/// The length is what the file system reports; read through [`Read::take`] with it (as
+/// [`read_input`] does), never trusting it to bound the read by itself.
+pub fn open_input(path: &Path, limit: u64) -> Result<(File, u64), String> {
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
     }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(whole_file(
-            name,
-            format!(
-                "file is {} bytes, more than the {MAX_FILE_BYTES} bytes allowed",
-                meta.len()
-            ),
+    let file = options.open(path).map_err(|e| e.to_string())?;
+    let meta = file.metadata().map_err(|e| e.to_string())?;
+    let kind = meta.file_type();
+    if !kind.is_file() {
+        return Err(format!("it is {}, not a regular file", file_kind(&kind)));
+    }
+    if meta.len() > limit {
+        return Err(format!(
+            "file is {} bytes, more than the {limit} bytes allowed",
+            meta.len()
         ));
     }
     Ok((file, meta.len()))
+}
+
+/// What a file that is not a regular file is, for messages.
+fn file_kind(kind: &std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if kind.is_fifo() {
+            return "a FIFO (named pipe)";
+        }
+        if kind.is_char_device() {
+            return "a character device";
+        }
+        if kind.is_block_device() {
+            return "a block device";
+        }
+        if kind.is_socket() {
+            return "a socket";
+        }
+    }
+    if kind.is_dir() {
+        "a directory"
+    } else if kind.is_symlink() {
+        "a symbolic link"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Reads a regular file of at most `limit` bytes whole ([`open_input`]), through a reader that
+/// stops after `limit + 1` bytes whatever the file system reported, so a file that grows while
+/// it is read is refused rather than read without bound.
+pub fn read_input(path: &Path, limit: u64) -> Result<Vec<u8>, String> {
+    let (file, len) = open_input(path, limit)?;
+    let mut bytes = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
+    file.take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > limit {
+        return Err(format!("file holds more than the {limit} bytes allowed"));
+    }
+    Ok(bytes)
+}
+
+/// Writes `bytes` to `path` so that it appears whole or not at all: to a temporary file in the
+/// same folder (created new, never following a link), flushed and synced, then renamed over
+/// `path`, and the folder synced where the platform allows. On failure the temporary file is
+/// removed and a previous `path` is left as it was. Every file ddgame writes (results, the
+/// report and its figures) goes through here.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let name = path
+        .file_name()
+        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a file name"))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(
+        ".{}-{}.tmp",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let tmp = dir.join(tmp_name);
+    let result = (|| {
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)?;
+        f.write_all(bytes)?;
+        f.flush()?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)?;
+        // Make the rename itself durable where the platform allows syncing a folder.
+        if let Ok(d) = File::open(&dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 // ---------------------------------------------------------------------------------------------
 // Delimited text
 
 fn read_text(path: &Path, name: &str) -> Result<Table, GameError> {
-    let (file, len) = open(path, name)?;
-    let mut bytes = Vec::with_capacity(usize::try_from(len).unwrap_or(0));
-    // The length checked by `open` is what the file system said; a pipe or a device says 0
-    // and a growing file says less than it holds, so the read itself is bounded too.
-    file.take(MAX_FILE_BYTES + 1)
-        .read_to_end(&mut bytes)
+    let bytes = read_input(path, MAX_FILE_BYTES)
         .map_err(|e| whole_file(name, format!("cannot read {}: {e}", path.display())))?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(whole_file(
-            name,
-            format!("file holds more than the {MAX_FILE_BYTES} bytes allowed"),
-        ));
-    }
     let text = match String::from_utf8(bytes) {
         Ok(text) => text,
         Err(e) => {
@@ -365,6 +458,21 @@ fn is_content(line: &str) -> bool {
 }
 
 fn parse_text(text: &str, name: &str, tsv: bool) -> Result<Table, GameError> {
+    // Lines end in LF or CRLF; a lone CR (old Mac line ends) would fold the file into one line.
+    let bytes = text.as_bytes();
+    if let Some(k) = (0..bytes.len())
+        .find(|&k| bytes[k] == b'\r' && bytes.get(k + 1).is_some_and(|&b| b != b'\n'))
+    {
+        let line = 1 + bytes[..k].iter().filter(|&&b| b == b'\n').count();
+        return Err(error(
+            name,
+            Some(line),
+            None,
+            "has a line ending in a lone carriage return (CR, old Mac line ends): lines must \
+             end in LF or CRLF; convert the file (e.g. `tr '\\r' '\\n'`)"
+                .into(),
+        ));
+    }
     let first = text.lines().find(|l| is_content(l)).unwrap_or("");
     let separator = if first.contains(',') {
         Separator::Byte(b',')
@@ -591,7 +699,8 @@ struct NpyArray {
 
 fn read_npy_array(path: &Path, name: &str) -> Result<NpyArray, GameError> {
     let (file, len) = open(path, name)?;
-    let mut reader = BufReader::with_capacity(1 << 16, file);
+    // Never more than the length checked, whatever the file does while it is read.
+    let mut reader = BufReader::with_capacity(1 << 16, file.take(len));
     let early_end = |what: &str, e: std::io::Error| {
         whole_file(
             name,
