@@ -193,5 +193,6 @@ pub fn check(game: &Game, opts: &CheckOptions) -> Result<(CheckDoc, RankReport),
         estimate,
         initial,
     };
+    crate::finite::ensure("check", &doc)?;
     Ok((doc, report))
 }

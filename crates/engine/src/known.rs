@@ -97,7 +97,9 @@ pub fn known(game: &Game, opts: &KnownOptions) -> Result<KnownDoc, Error> {
             if let Some(c) = r.cost.as_mut() {
                 own_optional_values(game, c);
             }
-            Ok(KnownDoc::Infinite(r))
+            let doc = KnownDoc::Infinite(r);
+            crate::finite::ensure("known --infinite", &doc)?;
+            Ok(doc)
         }
         (false, horizon) => {
             let horizon = horizon.ok_or_else(|| {
@@ -119,7 +121,9 @@ pub fn known(game: &Game, opts: &KnownOptions) -> Result<KnownDoc, Error> {
             if let Some(c) = r.cost.as_mut() {
                 own_values(game, c);
             }
-            Ok(KnownDoc::Finite(r))
+            let doc = KnownDoc::Finite(r);
+            crate::finite::ensure(&format!("known --horizon {horizon}"), &doc)?;
+            Ok(doc)
         }
     }
 }

@@ -26,6 +26,7 @@
 mod check;
 mod error;
 mod evaluate;
+pub mod finite;
 mod known;
 mod options;
 mod play;

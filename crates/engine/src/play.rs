@@ -46,6 +46,25 @@ impl Default for PlayOptions {
     }
 }
 
+/// f64 elements' worth of memory per value of the recorded trajectory: the matrix it is
+/// recorded in, its rows in the result, and their JSON text (about 20 bytes a number).
+const RECORDED_ELEMENTS_PER_VALUE: u128 = 5;
+
+/// Refuses a trajectory larger than the memory budget (`--max-elements`) before anything is
+/// allocated for it: play records every step, and the result prints them all.
+fn admit_trajectory(game: &Game, opts: &PlayOptions) -> Result<(), Error> {
+    let per_step = (game.m() + game.p()) as u128 * RECORDED_ELEMENTS_PER_VALUE;
+    let asked = opts.steps as u128 * per_step;
+    if asked > opts.data.max_elements as u128 {
+        return Err(Error::input(format!(
+            "--steps {}: the trajectory played would take {asked} f64 elements of memory \
+             ({per_step} per step), more than the budget --max-elements {} allows",
+            opts.steps, opts.data.max_elements
+        )));
+    }
+    Ok(())
+}
+
 /// `opts.steps` steps of receding-horizon play from the game's initial window.
 pub fn play(game: &Game, opts: &PlayOptions) -> Result<Play, Error> {
     if opts.horizons.len() != game.n_players() {
@@ -62,6 +81,7 @@ pub fn play(game: &Game, opts: &PlayOptions) -> Result<Play, Error> {
         )));
     }
     positive("--max-condition", opts.max_condition)?;
+    admit_trajectory(game, opts)?;
     let t_max = opts.horizons.iter().copied().max().unwrap_or(0);
     if opts.horizons.contains(&0) {
         return Err(Error::input("--horizons: every horizon must be at least 1"));
@@ -80,5 +100,6 @@ pub fn play(game: &Game, opts: &PlayOptions) -> Result<Play, Error> {
         opts.max_condition,
     )?;
     own_optional_values(game, &mut result.closed_loop_cost);
+    crate::finite::ensure("play", &result)?;
     Ok(result)
 }

@@ -115,6 +115,14 @@ pub fn simulate(mut file: ProblemFile, opts: &SimulateOptions) -> Result<Problem
         .clone()
         .ok_or_else(|| Error::input("system: `simulate` needs the known system (A, B, C, D)"))?;
     positive("--range", opts.range)?;
+    if !(opts.range + opts.range).is_finite() {
+        return Err(Error::input(format!(
+            "--range {:e}: inputs are drawn from [−RANGE, RANGE], whose width must be a finite \
+             number: RANGE at most {:e}",
+            opts.range,
+            f64::MAX / 2.0
+        )));
+    }
     non_negative("--output-noise", opts.output_noise)?;
     non_negative("--process-noise", opts.process_noise)?;
     if opts.lengths.is_empty() {
@@ -252,5 +260,6 @@ pub fn simulate(mut file: ProblemFile, opts: &SimulateOptions) -> Result<Problem
     let mut spec = spec;
     spec.x1 = Some(x1.iter().copied().collect());
     file.system = Some(spec);
+    crate::finite::ensure("simulate", &file)?;
     Ok(file)
 }

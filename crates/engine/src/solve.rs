@@ -91,7 +91,7 @@ pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
         v.s.iter_mut().for_each(|x| *x *= sign);
         v.w *= sign;
     }
-    Ok(SolveDoc {
+    let doc = SolveDoc {
         horizon: eq.horizon,
         stages: eq.stages,
         cost: eq.cost,
@@ -100,5 +100,7 @@ pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
         value: opts.with_value.then_some(eq.value),
         initial: prep.initial.clone(),
         estimate: prep.estimate.doc(),
-    })
+    };
+    crate::finite::ensure(&format!("solve --horizon {horizon}"), &doc)?;
+    Ok(doc)
 }

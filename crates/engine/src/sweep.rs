@@ -175,7 +175,7 @@ pub fn sweep(
         own_optional_values(game, &mut h.closed_loop_cost);
     }
     let known_cost = known_cost?;
-    Ok(SweepDoc {
+    let doc = SweepDoc {
         horizons: s.horizons,
         selected_horizon: s.selected_horizon,
         settled_horizon: s.settled_horizon,
@@ -188,7 +188,9 @@ pub fn sweep(
         initial: prep.initial.clone(),
         estimate: prep.estimate.doc(),
         true_system,
-    })
+    };
+    crate::finite::ensure("sweep", &doc)?;
+    Ok(doc)
 }
 
 /// J^i(x1) of the infinite-horizon known game, when the game gives the system and x1.
