@@ -85,8 +85,29 @@ pub enum Command {
     Show(show::ShowArgs),
 }
 
+impl Command {
+    /// The input problem file and where the result goes, for the commands that write one.
+    fn input_and_output(&self) -> Option<(&Path, &OutputArgs)> {
+        match self {
+            Command::Check(a) => Some((&a.file, &a.out)),
+            Command::Simulate(a) => Some((&a.file, &a.out)),
+            Command::Solve(a) => Some((&a.file, &a.out)),
+            Command::Known(a) => Some((&a.file, &a.out)),
+            Command::Sweep(a) => Some((&a.file, &a.out)),
+            Command::Play(a) => Some((&a.file, &a.out)),
+            Command::Report(_) | Command::Show(_) => None,
+        }
+    }
+}
+
 /// Runs the command line.
 pub fn run(cli: Cli) -> Result<(), CliError> {
+    // Before any work: `--output` must not name the input (`report` checks its own files).
+    if let Some((input, out)) = cli.command.input_and_output() {
+        if let Some(path) = &out.output {
+            crate::output::refuse_overwrite(input, path, "--output")?;
+        }
+    }
     match cli.command {
         Command::Check(a) => check::run(a, cli.quiet),
         Command::Simulate(a) => simulate::run(a),

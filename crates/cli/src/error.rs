@@ -31,7 +31,7 @@ struct ErrorBody<'a> {
 /// Prints the error on stderr (even with --quiet: a failure is never silent).
 pub fn report(e: &CliError, format: ErrorFormat) {
     match format {
-        ErrorFormat::Text => eprintln!("error: {}", e.message),
+        ErrorFormat::Text => eprintln!("error: {}", crate::output::terminal_safe(&e.message)),
         ErrorFormat::Json => {
             let doc = ErrorDoc {
                 error: ErrorBody {

@@ -124,8 +124,7 @@ pub fn emit<T: Serialize>(
         }
     };
     match path {
-        Some(p) => std::fs::write(p, &bytes)
-            .map_err(|e| CliError::input(format!("--output {}: {e}", p.display()))),
+        Some(p) => write_file("--output", p, &bytes),
         None => {
             let mut out = std::io::stdout().lock();
             out.write_all(&bytes)
@@ -133,4 +132,61 @@ pub fn emit<T: Serialize>(
                 .map_err(|e| CliError::input(format!("stdout: {e}")))
         }
     }
+}
+
+/// `text` safe to print on a terminal: every control character (escape sequences, carriage
+/// returns, line feeds, NUL, …) written as its Rust escape (`\u{1b}`), so that a player name,
+/// a file name or a header in a message cannot rewrite the terminal or fake a line.
+pub fn terminal_safe(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text.chars().any(char::is_control) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    std::borrow::Cow::Owned(
+        text.chars()
+            .map(|c| {
+                if c.is_control() {
+                    c.escape_default().to_string()
+                } else {
+                    c.to_string()
+                }
+            })
+            .collect(),
+    )
+}
+
+/// Writes a whole file ddgame produces (`flag` names the option that chose it): atomically,
+/// through [`ddgame_game::source::write_atomic`], so a failure or a kill leaves the previous
+/// file as it was.
+pub fn write_file(flag: &str, path: &Path, bytes: &[u8]) -> Result<(), CliError> {
+    ddgame_game::source::write_atomic(path, bytes)
+        .map_err(|e| CliError::input(format!("{flag} {}: {e}", path.display())))
+}
+
+/// Refuses to write `output` (chosen by `flag`) when it is the file `input`: the same path once
+/// links are resolved, or the same file by another name (a hard link). An `output` that does
+/// not exist yet is never the input.
+pub fn refuse_overwrite(input: &Path, output: &Path, flag: &str) -> Result<(), CliError> {
+    let same_path = match (std::fs::canonicalize(input), std::fs::canonicalize(output)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    #[cfg(unix)]
+    let same_file = {
+        use std::os::unix::fs::MetadataExt;
+        match (std::fs::metadata(input), std::fs::metadata(output)) {
+            (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+            _ => false,
+        }
+    };
+    #[cfg(not(unix))]
+    let same_file = false;
+    if same_path || same_file {
+        return Err(CliError::input(format!(
+            "{flag} {}: is the input problem file {}; writing the result there would destroy \
+             the input: choose another file",
+            output.display(),
+            input.display()
+        )));
+    }
+    Ok(())
 }

@@ -33,7 +33,7 @@ pub fn run(a: CheckArgs, quiet: bool) -> Result<(), CliError> {
     let (doc, report) = check(&game, &a.opts)?;
     if !quiet {
         for w in &doc.warnings {
-            eprintln!("warning: {w}");
+            eprintln!("warning: {}", crate::output::terminal_safe(w));
         }
     }
     if let Some(dir) = &a.plot {

@@ -8,6 +8,7 @@ use ddgame_engine::{report, ReportDoc, ReportOptions};
 
 use super::load;
 use crate::error::CliError;
+use crate::output::terminal_safe;
 
 #[derive(Args, Debug)]
 /// Arguments of `report`.
@@ -25,8 +26,22 @@ pub struct ReportArgs {
     pub figure: super::plots::FigureArgs,
 }
 
+/// The files `report` writes into `--out-dir`.
+const REPORT_FILES: [&str; 7] = [
+    "report.json",
+    "gains.svg",
+    "gains.png",
+    "costs.svg",
+    "costs.png",
+    "singular_values.svg",
+    "singular_values.png",
+];
+
 /// Runs `report`.
 pub fn run(a: ReportArgs, quiet: bool) -> Result<(), CliError> {
+    for name in REPORT_FILES {
+        crate::output::refuse_overwrite(&a.file, &a.out_dir.join(name), "--out-dir")?;
+    }
     let game = load(&a.file)?;
     let (doc, rank) =
         super::sweep::with_progress(a.opts.settings.method, a.opts.t_max, quiet, |progress| {
@@ -54,6 +69,17 @@ fn fmt_row(v: &[f64]) -> String {
     format!("[{}]", cells.join(","))
 }
 
+/// A player's name as the summary prints it: control characters escaped, and at most
+/// [`NAME_CHARS`] characters (an ellipsis after), so one name cannot flood the terminal.
+fn name(name: &str) -> String {
+    const NAME_CHARS: usize = 40;
+    let safe = terminal_safe(name);
+    match safe.char_indices().nth(NAME_CHARS) {
+        Some((k, _)) => format!("{}…", &safe[..k]),
+        None => safe.into_owned(),
+    }
+}
+
 /// The human summary printed by `report`.
 fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> String {
     let (c, s) = (&doc.check, &doc.sweep);
@@ -68,7 +94,7 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
         c.initial_residual
     ));
     for w in &c.warnings {
-        out.push_str(&format!("warning: {w}\n"));
+        out.push_str(&format!("warning: {}\n", terminal_safe(w)));
     }
     out.push_str(&format!(
         "sweep T = 1..{} ({:?}): {}\n",
@@ -95,7 +121,7 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
             for r in offsets[i]..offsets[i] + pl.inputs {
                 out.push_str(&format!(
                     "  {:<10} K = {}  L = {:7.3}\n",
-                    pl.name,
+                    name(&pl.name),
                     fmt_row(&h.k1[r]),
                     h.l1[r]
                 ));
@@ -118,7 +144,7 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
             .unwrap_or_default();
         out.push_str(&format!(
             "  {:<10} T = {pick}: {}   T = {}: {}{known}\n",
-            pl.name,
+            name(&pl.name),
             show(h.closed_loop_cost[i]),
             last.horizon,
             show(last.closed_loop_cost[i])
@@ -138,7 +164,7 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
     }
     out.push_str("wrote:\n");
     for p in written {
-        out.push_str(&format!("  {}\n", p.display()));
+        out.push_str(&format!("  {}\n", terminal_safe(&p.display().to_string())));
     }
     out
 }

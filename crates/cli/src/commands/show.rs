@@ -20,15 +20,9 @@ const MAX_BYTES: u64 = 1 << 30;
 /// Runs `show`.
 pub fn run(a: ShowArgs) -> Result<(), CliError> {
     let name = a.file.display().to_string();
-    let len = std::fs::metadata(&a.file)
-        .map_err(|e| CliError::input(format!("{name}: {e}")))?
-        .len();
-    if len > MAX_BYTES {
-        return Err(CliError::input(format!(
-            "{name}: {len} bytes, more than the {MAX_BYTES} allowed"
-        )));
-    }
-    let bytes = std::fs::read(&a.file).map_err(|e| CliError::input(format!("{name}: {e}")))?;
+    // A regular file only, read through a bounded reader: a device reports length 0.
+    let bytes = ddgame_game::source::read_input(&a.file, MAX_BYTES)
+        .map_err(|e| CliError::input(format!("{name}: {e}")))?;
     let (kind, payload) =
         bincode_kind(&bytes).map_err(|e| CliError::input(format!("{name}: {}", e.message)))?;
     let json = super::decode_any(&kind, payload)
