@@ -780,72 +780,6 @@ const CASES: &[Case] = &[
 ];
 
 #[test]
-fn bad_inputs_exit_with_their_status_and_name_what_is_wrong() {
-    assert!(CASES.len() >= 25);
-    let failures = Mutex::new(Vec::<String>::new());
-    let next = AtomicUsize::new(0);
-    let workers = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(2)
-        .min(4);
-    std::thread::scope(|s| {
-        for _ in 0..workers {
-            s.spawn(|| loop {
-                let idx = next.fetch_add(1, Ordering::Relaxed);
-                let Some(case) = CASES.get(idx) else { break };
-                let dir = scratch(&format!("case{idx:02}"));
-                let args = (case.args)(&dir);
-                let start = std::time::Instant::now();
-                let out = run(&args);
-                eprintln!(
-                    "[{idx:02}] {:>6.2} s  {}",
-                    start.elapsed().as_secs_f64(),
-                    case.name
-                );
-                let err = stderr(&out);
-                let mut wrong = Vec::new();
-                if out.status.code() != Some(case.status) {
-                    wrong.push(format!(
-                        "exit {:?}, expected {}",
-                        out.status.code(),
-                        case.status
-                    ));
-                }
-                for piece in case.stderr {
-                    if !err.contains(piece) {
-                        wrong.push(format!("stderr lacks {piece:?}"));
-                    }
-                }
-                if !out.stdout.is_empty() {
-                    wrong.push(format!("{} bytes on stdout", out.stdout.len()));
-                }
-                if err.contains("panicked") {
-                    wrong.push("panicked".into());
-                }
-                if !wrong.is_empty() {
-                    failures.lock().unwrap().push(format!(
-                        "[{}] {}: {}\n    args: {:?}\n    stderr: {}",
-                        idx,
-                        case.name,
-                        wrong.join("; "),
-                        args,
-                        err.trim_end()
-                    ));
-                }
-            });
-        }
-    });
-    let failures = failures.into_inner().unwrap();
-    assert!(
-        failures.is_empty(),
-        "{} of {} cases failed:\n{}",
-        failures.len(),
-        CASES.len(),
-        failures.join("\n")
-    );
-}
-
-#[test]
 fn error_format_json_puts_the_error_on_stderr_as_json() {
     for (args, status, kind, piece) in [
         (
@@ -1097,4 +1031,1000 @@ fn simulate_writes_a_problem_file_that_checks() {
     // Three runs: Σ_s (len_s − L + 1) = 303 − 3L columns must reach mL + n = 2L + 3, so
     // L ≤ 60 and t_limit = 60 − T_ini = 58.
     assert_eq!(v["t_limit"], 58);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Hostile inputs: file kinds, format strictness, budgets, extreme numbers, outputs that would
+// destroy the input, and text that would reach the terminal raw. Each row runs the binary under
+// a memory limit and a timeout (see `run_bounded`).
+
+/// One hostile row: like [`Case`], with text that must not appear in stderr, and whether the
+/// row means nothing when run as root (root reads a file whatever its permissions).
+#[derive(Clone, Copy)]
+struct Hostile {
+    name: &'static str,
+    args: fn(&Path) -> Vec<String>,
+    status: i32,
+    stderr: &'static [&'static str],
+    forbid: &'static [&'static str],
+    not_as_root: bool,
+}
+
+const fn row(
+    name: &'static str,
+    args: fn(&Path) -> Vec<String>,
+    status: i32,
+    stderr: &'static [&'static str],
+) -> Hostile {
+    Hostile {
+        name,
+        args,
+        status,
+        stderr,
+        forbid: &[],
+        not_as_root: false,
+    }
+}
+
+/// Address space allowed to each run (faer reserves a workspace per thread up front).
+const MEMORY_LIMIT: u64 = 6 << 30;
+/// Wall time allowed to each run (a debug build, on a shared machine).
+const TIME_LIMIT: std::time::Duration = std::time::Duration::from_secs(120);
+
+fn mkfifo(path: &Path) {
+    let ok = Command::new("mkfifo").arg(path).status().expect("mkfifo");
+    assert!(ok.success(), "mkfifo {}", path.display());
+}
+
+#[cfg(unix)]
+fn symlink(target: &Path, link: &Path) {
+    std::os::unix::fs::symlink(target, link).expect("symlink");
+}
+
+/// Two links that point at each other; returns the first.
+fn symlink_loop(d: &Path, a: &str, b: &str) -> PathBuf {
+    symlink(&d.join(b), &d.join(a));
+    symlink(&d.join(a), &d.join(b));
+    d.join(a)
+}
+
+/// The paper's problem with `data[0].u` read from the file `name` in `d` (made by `make`).
+fn u_from(d: &Path, cmd: &[&str], name: &'static str, make: fn(&Path)) -> Vec<String> {
+    make(&d.join(name));
+    edited(d, cmd, |v| v["data"][0]["u"] = json!(name))
+}
+
+fn unreadable(path: &Path) {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::write(path, "1,2\n").unwrap();
+    std::fs::set_permissions(path, std::fs::Permissions::from_mode(0o000)).unwrap();
+}
+
+/// The paper's problem copied into `d` (a file the command may be asked to overwrite).
+fn copy_paper(d: &Path) -> PathBuf {
+    let f = d.join("problem.json");
+    std::fs::copy(testdata("problem.json"), &f).unwrap();
+    f
+}
+
+fn text_problem(d: &Path, text: String) -> Vec<String> {
+    let f = d.join("problem.json");
+    std::fs::write(&f, text).unwrap();
+    vec!["check".into(), os(&f)]
+}
+
+fn paper_text() -> String {
+    serde_json::to_string(paper_value()).unwrap()
+}
+
+/// A known system that doubles its state every step: its outputs leave f64 within 1100 steps.
+fn unstable(v: &mut Value) {
+    v["system"]["a"] = json!([[2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.0]]);
+}
+
+fn huge_reference(v: &mut Value) {
+    v["players"][0]["reference"] = json!([1e200, 1e200]);
+}
+
+const HOSTILE: &[Hostile] = &[
+    // --- file kinds: the problem file
+    row(
+        "problem file is a FIFO",
+        |d| {
+            let f = d.join("fifo.json");
+            mkfifo(&f);
+            vec!["check".into(), os(&f)]
+        },
+        2,
+        &["fifo.json", "FIFO (named pipe), not a regular file"],
+    ),
+    row(
+        "problem file is /dev/zero",
+        |_| vec!["check".into(), "/dev/zero".into()],
+        2,
+        &["/dev/zero", "character device"],
+    ),
+    row(
+        "problem file is /dev/null",
+        |_| {
+            vec![
+                "solve".into(),
+                "/dev/null".into(),
+                "--horizon".into(),
+                "3".into(),
+            ]
+        },
+        2,
+        &["/dev/null", "character device"],
+    ),
+    row(
+        "problem file is /dev/zero through a link",
+        |d| {
+            let f = d.join("zero.json");
+            symlink(Path::new("/dev/zero"), &f);
+            vec!["sweep".into(), os(&f), "--t-max".into(), "3".into()]
+        },
+        2,
+        &["zero.json", "character device"],
+    ),
+    row(
+        "problem file is a directory",
+        |d| vec!["check".into(), os(d)],
+        2,
+        &["directory, not a regular file"],
+    ),
+    row(
+        "problem file is a symlink loop",
+        |d| {
+            let f = symlink_loop(d, "a.json", "b.json");
+            vec!["check".into(), os(&f)]
+        },
+        2,
+        &["a.json", "symbolic links"],
+    ),
+    Hostile {
+        name: "problem file is unreadable",
+        args: |d| {
+            let f = d.join("locked.json");
+            unreadable(&f);
+            vec!["check".into(), os(&f)]
+        },
+        status: 2,
+        stderr: &["locked.json", "Permission denied"],
+        forbid: &[],
+        not_as_root: true,
+    },
+    row(
+        "problem file is a dangling link",
+        |d| {
+            let f = d.join("dangling.json");
+            symlink(&d.join("gone.json"), &f);
+            vec!["check".into(), os(&f)]
+        },
+        2,
+        &["dangling.json", "No such file"],
+    ),
+    row(
+        "simulate reads a FIFO",
+        |d| {
+            let f = d.join("fifo.json");
+            mkfifo(&f);
+            vec!["simulate".into(), os(&f), "--lengths".into(), "50".into()]
+        },
+        2,
+        &["fifo.json", "FIFO"],
+    ),
+    row(
+        "report reads /dev/zero",
+        |d| {
+            vec![
+                "report".into(),
+                "/dev/zero".into(),
+                "--t-max".into(),
+                "3".into(),
+                "--out-dir".into(),
+                os(&d.join("out")),
+            ]
+        },
+        2,
+        &["/dev/zero", "character device"],
+    ),
+    // --- file kinds: data files
+    row(
+        "data file is a FIFO",
+        |d| u_from(d, &["check"], "u.csv", mkfifo),
+        2,
+        &["u.csv", "FIFO"],
+    ),
+    row(
+        ".npy data file is a FIFO",
+        |d| u_from(d, &["check"], "u.npy", mkfifo),
+        2,
+        &["u.npy", "FIFO"],
+    ),
+    row(
+        "data file is /dev/zero",
+        |d| {
+            u_from(d, &["check"], "zero.csv", |f| {
+                symlink(Path::new("/dev/zero"), f)
+            })
+        },
+        2,
+        &["zero.csv", "character device"],
+    ),
+    row(
+        ".npy data file is /dev/zero",
+        |d| {
+            u_from(d, &["check"], "zero.npy", |f| {
+                symlink(Path::new("/dev/zero"), f)
+            })
+        },
+        2,
+        &["zero.npy", "character device"],
+    ),
+    row(
+        "data file is /dev/null",
+        |d| {
+            u_from(d, &["check"], "null.txt", |f| {
+                symlink(Path::new("/dev/null"), f)
+            })
+        },
+        2,
+        &["null.txt", "character device"],
+    ),
+    row(
+        "data file is a directory",
+        |d| {
+            u_from(d, &["check"], "dir.csv", |f| {
+                std::fs::create_dir(f).unwrap()
+            })
+        },
+        2,
+        &["dir.csv", "directory"],
+    ),
+    row(
+        "data file is a symlink loop",
+        |d| {
+            symlink_loop(d, "l1.csv", "l2.csv");
+            edited(d, &["check"], |v| v["data"][0]["u"] = json!("l1.csv"))
+        },
+        2,
+        &["l1.csv", "symbolic links"],
+    ),
+    Hostile {
+        name: "data file is unreadable",
+        args: |d| u_from(d, &["check"], "locked.csv", unreadable),
+        status: 2,
+        stderr: &["locked.csv", "Permission denied"],
+        forbid: &[],
+        not_as_root: true,
+    },
+    row(
+        "data file is missing",
+        |d| edited(d, &["check"], |v| v["data"][0]["y"] = json!("nothere.csv")),
+        2,
+        &["nothere.csv", "No such file"],
+    ),
+    row(
+        "shared data file is a FIFO",
+        |d| {
+            mkfifo(&d.join("both.csv"));
+            edited(
+                d,
+                &["check"],
+                |v| {
+                    v["data"][0] =
+                        json!({"file": "both.csv", "u_columns": [0, 2], "y_columns": [2, 4]})
+                },
+            )
+        },
+        2,
+        &["both.csv", "FIFO"],
+    ),
+    row(
+        "shared data file is /dev/zero",
+        |d| {
+            symlink(Path::new("/dev/zero"), &d.join("both.tsv"));
+            edited(
+                d,
+                &["check"],
+                |v| {
+                    v["data"][0] =
+                        json!({"file": "both.tsv", "u_columns": [0, 2], "y_columns": [2, 4]})
+                },
+            )
+        },
+        2,
+        &["both.tsv", "character device"],
+    ),
+    // --- file kinds: show
+    row(
+        "show of a FIFO",
+        |d| {
+            let f = d.join("r.bin");
+            mkfifo(&f);
+            vec!["show".into(), os(&f)]
+        },
+        2,
+        &["r.bin", "FIFO"],
+    ),
+    row(
+        "show of /dev/zero",
+        |_| vec!["show".into(), "/dev/zero".into()],
+        2,
+        &["/dev/zero", "character device"],
+    ),
+    row(
+        "show of /dev/urandom",
+        |_| vec!["show".into(), "/dev/urandom".into()],
+        2,
+        &["/dev/urandom", "character device"],
+    ),
+    row(
+        "show of a directory",
+        |d| vec!["show".into(), os(d)],
+        2,
+        &["directory"],
+    ),
+    row(
+        "show of a symlink loop",
+        |d| {
+            let f = symlink_loop(d, "a.bin", "b.bin");
+            vec!["show".into(), os(&f)]
+        },
+        2,
+        &["a.bin", "symbolic links"],
+    ),
+    Hostile {
+        name: "show of an unreadable file",
+        args: |d| {
+            let f = d.join("locked.bin");
+            unreadable(&f);
+            vec!["show".into(), os(&f)]
+        },
+        status: 2,
+        stderr: &["locked.bin", "Permission denied"],
+        forbid: &[],
+        not_as_root: true,
+    },
+    // --- format strictness
+    row(
+        "trailing garbage after the problem",
+        |d| text_problem(d, format!("{} garbage", paper_text())),
+        2,
+        &["trailing characters", "one JSON document"],
+    ),
+    row(
+        "a second JSON document after the problem",
+        |d| text_problem(d, format!("{}\n{}", paper_text(), paper_text())),
+        2,
+        &["trailing characters", "line 2, column 1"],
+    ),
+    row(
+        "an empty object after the problem",
+        |d| text_problem(d, format!("{} {{}}", paper_text())),
+        2,
+        &["trailing characters"],
+    ),
+    row(
+        "a byte-order mark before the JSON",
+        |d| text_problem(d, format!("\u{feff}{}", paper_text())),
+        2,
+        &["problem.json", "byte-order mark"],
+    ),
+    row(
+        "a problem file that is not UTF-8",
+        |d| {
+            let f = d.join("problem.json");
+            let mut b = paper_text().into_bytes();
+            b[10] = 0xff;
+            std::fs::write(&f, b).unwrap();
+            vec!["check".into(), os(&f)]
+        },
+        2,
+        &["problem.json", "not UTF-8", "offset 10"],
+    ),
+    row(
+        "an empty problem file",
+        |d| text_problem(d, String::new()),
+        2,
+        &["problem file", "EOF while parsing"],
+    ),
+    row(
+        "a CSV with CR-only line ends",
+        |d| {
+            u_from(d, &["check"], "u.csv", |f| {
+                std::fs::write(f, "0.1,0.2\r0.3,0.4\r").unwrap()
+            })
+        },
+        2,
+        &["u.csv, row 1", "lone carriage return"],
+    ),
+    row(
+        "an empty data-file name for u",
+        |d| edited(d, &["check"], |v| v["data"][0]["u"] = json!("")),
+        2,
+        &["data[0].u", "data-file name is empty"],
+    ),
+    row(
+        "a blank data-file name for y",
+        |d| edited(d, &["check"], |v| v["data"][0]["y"] = json!("  ")),
+        2,
+        &["data[0].y", "data-file name is empty"],
+    ),
+    row(
+        "an empty shared data-file name",
+        |d| {
+            edited(d, &["check"], |v| {
+                v["data"][0] = json!({"file": "", "u_columns": [0, 2], "y_columns": [2, 4]})
+            })
+        },
+        2,
+        &["data[0].file", "data-file name is empty"],
+    ),
+    // --- argument-driven allocation: one memory budget, checked before allocating
+    row(
+        "play --steps 10^12 --max-steps 10^12",
+        |_| {
+            with(
+                &["play"],
+                paper(),
+                &[
+                    "--horizons",
+                    "3,3",
+                    "--steps",
+                    "1000000000000",
+                    "--max-steps",
+                    "1000000000000",
+                ],
+            )
+        },
+        2,
+        &["--steps 1000000000000", "--max-elements 268435456"],
+    ),
+    row(
+        "play --steps 10^9 --max-steps 10^9",
+        |_| {
+            with(
+                &["play"],
+                paper(),
+                &[
+                    "--horizons",
+                    "3,3",
+                    "--steps",
+                    "1000000000",
+                    "--max-steps",
+                    "1000000000",
+                ],
+            )
+        },
+        2,
+        &["--steps 1000000000", "--max-elements"],
+    ),
+    row(
+        "play --steps over a small budget",
+        |_| {
+            with(
+                &["play"],
+                paper(),
+                &[
+                    "--horizons",
+                    "3,3",
+                    "--steps",
+                    "1000",
+                    "--max-elements",
+                    "1000",
+                ],
+            )
+        },
+        2,
+        &["--steps 1000", "20000 f64 elements", "--max-elements 1000"],
+    ),
+    row(
+        "play --steps usize::MAX",
+        |_| {
+            with(
+                &["play"],
+                paper(),
+                &[
+                    "--horizons",
+                    "3,3",
+                    "--steps",
+                    "18446744073709551615",
+                    "--max-steps",
+                    "18446744073709551615",
+                ],
+            )
+        },
+        2,
+        &["--steps 18446744073709551615", "--max-elements"],
+    ),
+    row(
+        "play --steps beyond usize",
+        |_| {
+            with(
+                &["play"],
+                paper(),
+                &["--horizons", "3,3", "--steps", "18446744073709551616"],
+            )
+        },
+        2,
+        &["--steps"],
+    ),
+    row(
+        "simulate --lengths beyond --max-samples",
+        |_| {
+            with(
+                &["simulate"],
+                paper(),
+                &["--lengths", "18446744073709551615,18446744073709551615"],
+            )
+        },
+        2,
+        &["--lengths", "--max-samples"],
+    ),
+    row(
+        "sweep --steps 10^12",
+        |_| {
+            with(
+                &["sweep"],
+                paper(),
+                &["--t-max", "3", "--steps", "1000000000000"],
+            )
+        },
+        2,
+        &["--steps 1000000000000", "--max-steps"],
+    ),
+    row(
+        "solve --horizon 10^12",
+        |_| with(&["solve"], paper(), &["--horizon", "1000000000000"]),
+        2,
+        &["--horizon 1000000000000"],
+    ),
+    row(
+        "known --horizon 10^12",
+        |_| with(&["known"], paper(), &["--horizon", "1000000000000"]),
+        2,
+        &["--horizon 1000000000000", "--max-horizon"],
+    ),
+    row(
+        "check --max-elements 1",
+        |_| with(&["check"], paper(), &["--max-elements", "1"]),
+        2,
+        &["elements asked, at most 1 allowed"],
+    ),
+    // --- extreme but valid numbers
+    row(
+        "simulate --range 1e308",
+        |_| {
+            with(
+                &["simulate"],
+                paper(),
+                &["--lengths", "100", "--range", "1e308"],
+            )
+        },
+        2,
+        &["--range 1e308", "finite"],
+    ),
+    row(
+        "simulate --range inf",
+        |_| {
+            with(
+                &["simulate"],
+                paper(),
+                &["--lengths", "100", "--range", "inf"],
+            )
+        },
+        2,
+        &["--range inf", "finite number > 0"],
+    ),
+    row(
+        "simulate --output-noise 1e308",
+        |_| {
+            with(
+                &["simulate"],
+                paper(),
+                &["--lengths", "100", "--output-noise", "1e308"],
+            )
+        },
+        1,
+        &["simulate", "not a finite number"],
+    ),
+    row(
+        "simulate on an unstable system",
+        |d| edited(d, &["simulate", "--lengths", "2000"], unstable),
+        1,
+        &["simulate: data[0].y[", "not a finite number"],
+    ),
+    row(
+        "solve with a 1e200 reference",
+        |d| edited(d, &["solve", "--horizon", "3"], huge_reference),
+        1,
+        &["solve --horizon 3", "not a finite number"],
+    ),
+    row(
+        "sweep with a 1e200 reference",
+        |d| edited(d, &["sweep", "--t-max", "3"], huge_reference),
+        1,
+        &["non-finite"],
+    ),
+    row(
+        "play with a 1e200 reference",
+        |d| edited(d, &["play", "--horizons", "3,3"], huge_reference),
+        1,
+        &["non-finite"],
+    ),
+    row(
+        "known with a 1e200 reference",
+        |d| edited(d, &["known", "--horizon", "3"], huge_reference),
+        1,
+        &["diverged", "non-finite"],
+    ),
+    row(
+        "known --infinite with a 1e200 reference",
+        |d| edited(d, &["known", "--infinite"], huge_reference),
+        1,
+        &["finite"],
+    ),
+    row(
+        "solve with q of 1e300",
+        |d| {
+            edited(d, &["solve", "--horizon", "3"], |v| {
+                v["players"][1]["q"] = json!([[1e300, 0.0], [0.0, 1e300]])
+            })
+        },
+        1,
+        &["H̃_t is singular", "at stage t = 3"],
+    ),
+    // --- outputs: never destroy the input, and say which flag chose the file
+    row(
+        "--output is the input",
+        |d| {
+            let f = copy_paper(d);
+            vec![
+                "solve".into(),
+                os(&f),
+                "--horizon".into(),
+                "3".into(),
+                "--output".into(),
+                os(&f),
+            ]
+        },
+        2,
+        &["--output", "is the input problem file"],
+    ),
+    row(
+        "--output is the input by another path",
+        |d| {
+            let f = copy_paper(d);
+            std::fs::create_dir(d.join("sub")).unwrap();
+            vec![
+                "check".into(),
+                os(&f),
+                "-o".into(),
+                os(&d.join("sub/../problem.json")),
+            ]
+        },
+        2,
+        &["--output", "is the input problem file"],
+    ),
+    row(
+        "--output is a link to the input",
+        |d| {
+            let f = copy_paper(d);
+            symlink(&f, &d.join("link.json"));
+            vec![
+                "sweep".into(),
+                os(&f),
+                "--t-max".into(),
+                "3".into(),
+                "-o".into(),
+                os(&d.join("link.json")),
+            ]
+        },
+        2,
+        &["--output", "link.json", "is the input problem file"],
+    ),
+    row(
+        "--output is a hard link to the input",
+        |d| {
+            let f = copy_paper(d);
+            std::fs::hard_link(&f, d.join("hard.json")).unwrap();
+            vec![
+                "known".into(),
+                os(&f),
+                "--horizon".into(),
+                "2".into(),
+                "-o".into(),
+                os(&d.join("hard.json")),
+            ]
+        },
+        2,
+        &["--output", "hard.json", "is the input problem file"],
+    ),
+    row(
+        "simulate --output is the input",
+        |d| {
+            let f = copy_paper(d);
+            vec![
+                "simulate".into(),
+                os(&f),
+                "--lengths".into(),
+                "50".into(),
+                "-o".into(),
+                os(&f),
+            ]
+        },
+        2,
+        &["--output", "is the input problem file"],
+    ),
+    row(
+        "play --output is the input",
+        |d| {
+            let f = copy_paper(d);
+            vec![
+                "play".into(),
+                os(&f),
+                "--horizons".into(),
+                "2,2".into(),
+                "-o".into(),
+                os(&f),
+            ]
+        },
+        2,
+        &["--output", "is the input problem file"],
+    ),
+    row(
+        "report --out-dir holding the input as report.json",
+        |d| {
+            let f = d.join("report.json");
+            std::fs::copy(testdata("problem.json"), &f).unwrap();
+            vec![
+                "report".into(),
+                os(&f),
+                "--t-max".into(),
+                "3".into(),
+                "--out-dir".into(),
+                os(d),
+            ]
+        },
+        2,
+        &["--out-dir", "is the input problem file"],
+    ),
+    row(
+        "--output in a missing folder",
+        |d| {
+            with(
+                &["solve"],
+                paper(),
+                &["--horizon", "3", "-o", &os(&d.join("no/such/out.json"))],
+            )
+        },
+        2,
+        &["--output", "out.json", "No such file"],
+    ),
+    row(
+        "--output is a directory",
+        |d| {
+            std::fs::create_dir_all(d.join("out.json/inside")).unwrap();
+            with(
+                &["solve"],
+                paper(),
+                &["--horizon", "3", "-o", &os(&d.join("out.json"))],
+            )
+        },
+        2,
+        &["--output", "out.json"],
+    ),
+    row(
+        "report --out-dir is a file",
+        |d| {
+            let f = d.join("file");
+            std::fs::write(&f, "x").unwrap();
+            vec![
+                "report".into(),
+                paper(),
+                "--t-max".into(),
+                "3".into(),
+                "--out-dir".into(),
+                os(&f),
+            ]
+        },
+        2,
+        &["--out-dir"],
+    ),
+    row(
+        "sweep --plot is a file",
+        |d| {
+            let f = d.join("file");
+            std::fs::write(&f, "x").unwrap();
+            with(&["sweep"], paper(), &["--t-max", "3", "--plot", &os(&f)])
+        },
+        2,
+        &["--plot"],
+    ),
+    // --- terminal safety: control characters are escaped in text output
+    Hostile {
+        name: "escape sequence in a data-file name",
+        args: |d| {
+            edited(d, &["check"], |v| {
+                v["data"][0]["u"] = json!("\u{1b}[2J\rfake.csv")
+            })
+        },
+        status: 2,
+        stderr: &["\\u{1b}[2J\\rfake.csv", "No such file"],
+        forbid: &["\u{1b}", "\r"],
+        not_as_root: false,
+    },
+    Hostile {
+        name: "escape sequence in a column name",
+        args: |d| {
+            std::fs::write(d.join("both.csv"), "a,b,c,d\n1,2,3,4\n").unwrap();
+            edited(
+                d,
+                &["check"],
+                |v| v["data"][0] = json!({"file": "both.csv", "u_columns": ["\u{1b}]0;owned\u{7}", "b"], "y_columns": ["c", "d"]}),
+            )
+        },
+        status: 2,
+        stderr: &["\\u{1b}]0;owned\\u{7}"],
+        forbid: &["\u{1b}", "\u{7}"],
+        not_as_root: false,
+    },
+    Hostile {
+        name: "newline in a data-file name",
+        args: |d| {
+            edited(d, &["check"], |v| {
+                v["data"][0]["y"] = json!("a\nerror: fake.csv")
+            })
+        },
+        status: 2,
+        stderr: &["a\\nerror: fake.csv"],
+        forbid: &["\nerror: fake"],
+        not_as_root: false,
+    },
+    Hostile {
+        name: "control characters in a data field",
+        args: |d| {
+            u_from(d, &["check"], "u.csv", |f| {
+                std::fs::write(f, "1,2\n\u{1b}[31m,4\n").unwrap()
+            })
+        },
+        status: 2,
+        stderr: &["u.csv, row 2, column 1", "\\u{1b}[31m"],
+        forbid: &["\u{1b}"],
+        not_as_root: false,
+    },
+];
+
+fn is_root() -> bool {
+    // SAFETY: geteuid has no preconditions.
+    unsafe { libc::geteuid() == 0 }
+}
+
+/// Runs the binary with at most [`MEMORY_LIMIT`] of address space and [`TIME_LIMIT`] of wall
+/// time; `None` when the time ran out (the process is killed).
+fn run_bounded(args: &[String]) -> Option<Output> {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = Command::new(BIN);
+    cmd.args(args)
+        .stdin(std::process::Stdio::null())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped());
+    // SAFETY: setrlimit is async-signal-safe; nothing else runs between fork and exec.
+    unsafe {
+        cmd.pre_exec(|| {
+            let lim = libc::rlimit {
+                rlim_cur: MEMORY_LIMIT,
+                rlim_max: MEMORY_LIMIT,
+            };
+            if libc::setrlimit(libc::RLIMIT_AS, &lim) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let child = cmd.spawn().expect("run ddgame");
+    let pid = child.id() as libc::pid_t;
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    match rx.recv_timeout(TIME_LIMIT) {
+        Ok(out) => Some(out.expect("wait for ddgame")),
+        Err(_) => {
+            // SAFETY: the child has not been reaped (its waiter is still waiting).
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+            None
+        }
+    }
+}
+
+/// Every row of [`CASES`] and [`HOSTILE`]: the documented exit status (never 101, never a
+/// signal), the field or flag named on stderr, nothing on stdout, within [`TIME_LIMIT`] and
+/// [`MEMORY_LIMIT`].
+#[test]
+fn bad_inputs_exit_with_their_status_and_name_what_is_wrong() {
+    let rows: Vec<Hostile> = CASES
+        .iter()
+        .map(|c| row(c.name, c.args, c.status, c.stderr))
+        .chain(HOSTILE.iter().copied())
+        .collect();
+    assert!(rows.len() >= 100, "{} rows", rows.len());
+    let root = is_root();
+    let failures = Mutex::new(Vec::<String>::new());
+    let skipped = Mutex::new(Vec::<&str>::new());
+    let next = AtomicUsize::new(0);
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| loop {
+                let idx = next.fetch_add(1, Ordering::Relaxed);
+                let Some(case) = rows.get(idx) else { break };
+                if case.not_as_root && root {
+                    skipped.lock().unwrap().push(case.name);
+                    continue;
+                }
+                let dir = scratch(&format!("hostile{idx:03}"));
+                let args = (case.args)(&dir);
+                let start = std::time::Instant::now();
+                let out = run_bounded(&args);
+                let secs = start.elapsed().as_secs_f64();
+                let mut wrong = Vec::new();
+                let err = match &out {
+                    None => {
+                        wrong.push(format!("still running after {TIME_LIMIT:?}"));
+                        String::new()
+                    }
+                    Some(out) => {
+                        let err = stderr(out);
+                        match out.status.code() {
+                            Some(101) => wrong.push("exit 101 (a panic)".into()),
+                            None => wrong.push(format!("killed by a signal: {:?}", out.status)),
+                            Some(c) if c != case.status => {
+                                wrong.push(format!("exit {c}, expected {}", case.status))
+                            }
+                            _ => {}
+                        }
+                        for piece in case.stderr {
+                            if !err.contains(piece) {
+                                wrong.push(format!("stderr lacks {piece:?}"));
+                            }
+                        }
+                        for piece in case.forbid {
+                            if err.contains(piece) {
+                                wrong.push(format!("stderr holds {piece:?} raw"));
+                            }
+                        }
+                        if !out.stdout.is_empty() {
+                            wrong.push(format!("{} bytes on stdout", out.stdout.len()));
+                        }
+                        if err.contains("panicked") || err.contains("memory allocation") {
+                            wrong.push("panicked or ran out of memory".into());
+                        }
+                        err
+                    }
+                };
+                eprintln!("[{idx:03}] {secs:>6.2} s  {}", case.name);
+                if !wrong.is_empty() {
+                    failures.lock().unwrap().push(format!(
+                        "[{idx}] {}: {}\n    args: {args:?}\n    stderr: {}",
+                        case.name,
+                        wrong.join("; "),
+                        err.trim_end()
+                    ));
+                }
+            });
+        }
+    });
+    for name in skipped.into_inner().unwrap() {
+        eprintln!("skipped (running as root, which reads any file): {name}");
+    }
+    let failures = failures.into_inner().unwrap();
+    assert!(
+        failures.is_empty(),
+        "{} of {} hostile rows failed:\n{}",
+        failures.len(),
+        rows.len(),
+        failures.join("\n")
+    );
 }
