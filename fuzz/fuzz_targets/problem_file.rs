@@ -1,6 +1,6 @@
 //! Arbitrary bytes as a problem file: `ProblemFile::from_json`, then `into_game` with data
 //! files resolved in a scratch folder holding a few small fixtures (`a.csv`, `b.tsv`, `c.txt`,
-//! `d.npy`, `e.npy`). Every input must give `Ok` or `Err`: no panic, no unbounded allocation.
+//! `d.npy`, `e.npy`), after the same bytes are read from a file with `ProblemFile::read`. Every input must give `Ok` or `Err`: no panic, no unbounded allocation.
 #![no_main]
 
 use std::sync::Once;
@@ -17,9 +17,19 @@ fuzz_target!(|data: &[u8]| {
     static FIXTURES: Once = Once::new();
     FIXTURES.call_once(|| ddgame_fuzz::write_fixtures(dir));
 
+    // The file layer first: the bytes as a file on disk, read as the command line reads it
+    // (one open, a regular file, a bounded read, UTF-8 without a BOM, one JSON document).
+    let on_disk = dir.join("input.json");
+    ddgame_game::source::write_atomic(&on_disk, data).expect("write input.json");
+    let read = ProblemFile::read(&on_disk);
     let Ok(text) = std::str::from_utf8(data) else {
+        assert!(read.is_err(), "a file that is not UTF-8 was read");
         return;
     };
+    // From disk and from text agree, but for a byte-order mark, refused on disk only.
+    if !text.starts_with('\u{feff}') {
+        assert_eq!(read.is_ok(), ProblemFile::from_json(text).is_ok());
+    }
     let file = match ProblemFile::from_json(text) {
         Ok(f) => f,
         Err(e) => {
