@@ -27,6 +27,7 @@ mod bootstrap;
 mod check;
 mod error;
 mod evaluate;
+pub mod finite;
 mod known;
 mod options;
 mod play;

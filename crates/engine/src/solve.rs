@@ -138,7 +138,7 @@ fn solve_once(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
         v.s.iter_mut().for_each(|x| *x *= sign);
         v.w *= sign;
     }
-    Ok(SolveDoc {
+    let doc = SolveDoc {
         horizon: eq.horizon,
         stages: eq.stages,
         cost: eq.cost,
@@ -148,5 +148,7 @@ fn solve_once(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
         initial: prep.initial.clone(),
         estimate: prep.estimate.doc(),
         bootstrap: None,
-    })
+    };
+    crate::finite::ensure(&format!("solve --horizon {horizon}"), &doc)?;
+    Ok(doc)
 }

@@ -229,7 +229,7 @@ fn sweep_once(
         own_optional_values(game, &mut h.closed_loop_cost);
     }
     let known_cost = known_cost?;
-    Ok(SweepDoc {
+    let doc = SweepDoc {
         horizons: s.horizons,
         selected_horizon: s.selected_horizon,
         settled_horizon: s.settled_horizon,
@@ -243,7 +243,9 @@ fn sweep_once(
         estimate: prep.estimate.doc(),
         true_system,
         bootstrap: None,
-    })
+    };
+    crate::finite::ensure("sweep", &doc)?;
+    Ok(doc)
 }
 
 /// J^i(x1) of the infinite-horizon known game, when the game gives the system and x1.

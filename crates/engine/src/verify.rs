@@ -194,8 +194,10 @@ enum Strategies {
 /// Reads a profile file (`--profile PATH`).
 pub fn read_profile(path: &std::path::Path) -> Result<Profile, Error> {
     let name = format!("--profile {}", path.display());
-    let text = std::fs::read_to_string(path).map_err(|e| Error::input(format!("{name}: {e}")))?;
-    serde_json::from_str(&text).map_err(|e| Error::input(format!("{name}: {e}")))
+    // A profile is a few gains: 256 MiB is far beyond any, and bounds a hostile file's read.
+    let bytes = ddgame_game::source::read_input(path, 256 << 20)
+        .map_err(|e| Error::input(format!("{name}: {e}")))?;
+    serde_json::from_slice(&bytes).map_err(|e| Error::input(format!("{name}: {e}")))
 }
 
 /// The certificate `opts` ask for on `game` (the profile file read from `opts.profile`).
