@@ -16,7 +16,9 @@ use crate::BackwardError;
 /// The sizes a [`Solver`] is built for.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Dims {
-    /// m_i for each player.
+    /// m_i for each player; one entry more than the game has players is the block of m_w
+    /// exogenous channels that follow the players' inputs in ũ_t = col(u^1_t, …, u^N_t, w_t),
+    /// whose values [`Solver::solve_exogenous`] is given.
     pub inputs: Vec<usize>,
     /// p, the number of outputs.
     pub outputs: usize,
@@ -29,8 +31,14 @@ pub struct Dims {
 impl Dims {
     /// The sizes of `game` for horizons up to `t_max`.
     pub fn for_game(game: &ddgame_game::Game, t_max: usize) -> Dims {
+        let exogenous = game.exogenous.channels();
         Dims {
-            inputs: game.players.iter().map(|p| p.inputs).collect(),
+            inputs: game
+                .players
+                .iter()
+                .map(|p| p.inputs)
+                .chain((exogenous > 0).then_some(exogenous))
+                .collect(),
             outputs: game.p(),
             t_ini: game.t_ini,
             t_max,
@@ -213,6 +221,9 @@ pub struct Solver {
     a: Col<f64>,
     /// Horizon of the last successful solve (0: none).
     solved: usize,
+    /// N, the players of the last solve's costs (the entries of `dims.inputs` beyond them are
+    /// exogenous).
+    players: usize,
     info: SolveInfo,
 }
 
@@ -258,6 +269,7 @@ impl Solver {
             qe: Col::zeros(p),
             a: Col::zeros(m),
             solved: 0,
+            players: n,
             info: SolveInfo {
                 horizon: 0,
                 max_condition: 0.0,
@@ -282,8 +294,44 @@ impl Solver {
         costs: Costs<'_>,
         horizon: usize,
     ) -> Result<SolveInfo, BackwardError> {
+        self.solve_inner(pred, costs, horizon, None)
+    }
+
+    /// Algorithm 1 with exogenous channels: `dims.inputs` has one entry m_w beyond the players of
+    /// `costs`, and `w` (m_w × T or more) holds w_1 … w_T, the known future of those channels.
+    ///
+    /// The channels are the inputs of a pseudo-player who does not optimize: at stage t the rows
+    /// of H̃_t ũ_t = g̃_t U_{t−1} + g̃'_t that belong to w are replaced by w_t = w_t, so that
+    /// (eq. 2-1-1 for the players' rows)
+    ///
+    /// H̃_{vv} u_t = g̃_v U_{t−1} + g̃'_v − H̃_{vw} w_t,
+    ///
+    /// i.e. 𝐊_t = [I; K_t; 0] and 𝐋_t = [0; L_t; w_t] in (1-3)–(1-5): the players' K_t is
+    /// unchanged in form, their L_t takes the term −H̃_{vv}^{-1} H̃_{vw} w_t, and through P^i, S^i
+    /// of later stages every w_s with s ≥ t. The windows U_{t−1} hold past w like past u. The
+    /// gains returned ([`Solver::k`], [`Solver::l`]) have the m + m_w rows of ũ_t: the last m_w
+    /// rows of K_t are 0, those of L_t are w_t. The pseudo-player pays nothing and no convexity
+    /// is asked of it; κ₁ is that of the whole m + m_w matrix.
+    pub fn solve_exogenous(
+        &mut self,
+        pred: &Predictors,
+        costs: Costs<'_>,
+        horizon: usize,
+        w: MatRef<'_, f64>,
+    ) -> Result<SolveInfo, BackwardError> {
+        self.solve_inner(pred, costs, horizon, Some(w))
+    }
+
+    fn solve_inner(
+        &mut self,
+        pred: &Predictors,
+        costs: Costs<'_>,
+        horizon: usize,
+        w: Option<MatRef<'_, f64>>,
+    ) -> Result<SolveInfo, BackwardError> {
         self.solved = 0;
-        self.check(pred, costs, horizon)?;
+        self.check(pred, costs, horizon, w)?;
+        self.players = costs.players.len();
         let mut info = SolveInfo {
             horizon,
             max_condition: 0.0,
@@ -296,7 +344,8 @@ impl Solver {
         }
         for t in (1..=horizon).rev() {
             self.deferred.enter_stage(&self.dims, t, horizon);
-            let kappa = run_stage(self, pred, costs, t, t == horizon)?;
+            let w_t = w.map(|w| w.col(t - 1));
+            let kappa = run_stage(self, pred, costs, t, t == horizon, w_t)?;
             if kappa > info.max_condition {
                 info.max_condition = kappa;
                 info.worst_stage = t;
@@ -312,6 +361,7 @@ impl Solver {
         pred: &Predictors,
         costs: Costs<'_>,
         horizon: usize,
+        w: Option<MatRef<'_, f64>>,
     ) -> Result<(), BackwardError> {
         let dims = &self.dims;
         if horizon == 0 {
@@ -333,11 +383,33 @@ impl Solver {
                 what: "predictors' T_max",
             });
         }
-        let same_inputs = costs
-            .players
+        let n = costs.players.len();
+        let same_inputs = costs.players.iter().map(|p| p.inputs).eq(dims
+            .inputs
             .iter()
-            .map(|p| p.inputs)
-            .eq(dims.inputs.iter().copied());
+            .copied()
+            .take(n));
+        let exogenous = dims.inputs.get(n..).unwrap_or(&[]);
+        match (exogenous, w) {
+            ([], None) => {}
+            (&[mw], Some(w)) if w.nrows() == mw && w.ncols() >= horizon => {}
+            (&[mw], Some(w)) => {
+                return Err(BackwardError::Dimensions(format!(
+                    "the exogenous future is {}×{}, expected m_w = {mw} rows and at least T = {horizon} columns",
+                    w.nrows(),
+                    w.ncols()
+                )))
+            }
+            _ => {
+                return Err(BackwardError::Dimensions(format!(
+                    "solver built for inputs {:?}: {} players and {} exogenous blocks, {} future given",
+                    dims.inputs,
+                    n,
+                    exogenous.len(),
+                    if w.is_some() { "a" } else { "no" }
+                )))
+            }
+        }
         if !same_inputs
             || pred.m() != dims.m()
             || pred.p() != dims.outputs
@@ -436,7 +508,7 @@ impl Solver {
 
     /// The last solve as plain serde data, with costs at the window `u0`. Allocates.
     pub fn equilibrium(&self, u0: ColRef<'_, f64>) -> Equilibrium {
-        let n = self.dims.inputs.len();
+        let n = self.players;
         Equilibrium {
             horizon: self.solved,
             stages: (1..=self.solved)
@@ -473,6 +545,7 @@ fn run_stage(
     costs: Costs<'_>,
     t: usize,
     last: bool,
+    w_t: Option<ColRef<'_, f64>>,
 ) -> Result<f64, BackwardError> {
     let par = solver.settings.par;
     let m = solver.dims.m();
@@ -530,6 +603,18 @@ fn run_stage(
             for c in 0..mi {
                 solver.h[(o + r, o + c)] += rii[(r, c)];
             }
+        }
+    }
+
+    // The exogenous rows: w_t = w_t (K rows 0, L rows w_t), the pseudo-player's fixed input.
+    if let Some(w_t) = w_t {
+        let mv = m - w_t.nrows();
+        for r in mv..m {
+            col_slice_mut(solver.rhs_k.as_mut(), r, d).fill(0.0);
+            for c in 0..m {
+                solver.h[(r, c)] = if r == c { 1.0 } else { 0.0 };
+            }
+            solver.rhs_l[r] = w_t[r - mv];
         }
     }
 

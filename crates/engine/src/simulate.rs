@@ -114,6 +114,11 @@ pub fn simulate(mut file: ProblemFile, opts: &SimulateOptions) -> Result<Problem
         .system
         .clone()
         .ok_or_else(|| Error::input("system: `simulate` needs the known system (A, B, C, D)"))?;
+    if file.exogenous.is_some() {
+        return Err(Error::input(
+            "exogenous: `simulate` does not generate exogenous records yet; write their data by hand",
+        ));
+    }
     positive("--range", opts.range)?;
     non_negative("--output-noise", opts.output_noise)?;
     non_negative("--process-noise", opts.process_noise)?;
@@ -218,6 +223,8 @@ pub fn simulate(mut file: ProblemFile, opts: &SimulateOptions) -> Result<Problem
                 file: None,
                 u_columns: None,
                 y_columns: None,
+                w: None,
+                w_columns: None,
             }
         })
         .collect();
@@ -248,6 +255,7 @@ pub fn simulate(mut file: ProblemFile, opts: &SimulateOptions) -> Result<Problem
     file.initial = WindowSpec {
         u: mat_to_rows(u_ini.as_ref()),
         y: mat_to_rows(y_ini.as_ref()),
+        w: None,
     };
     let mut spec = spec;
     spec.x1 = Some(x1.iter().copied().collect());

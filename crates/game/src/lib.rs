@@ -17,6 +17,7 @@
 #![warn(missing_docs)]
 
 mod error;
+mod exogenous;
 mod matrix;
 pub mod problem;
 mod signal;
@@ -25,6 +26,7 @@ mod system;
 mod validate;
 
 pub use error::GameError;
+pub use exogenous::{Exogenous, Future};
 pub use matrix::{mat_from_rows, mat_to_rows, Rows};
 pub use signal::{Signal, SignalBuffer};
 pub use source::{read_csv, read_npy, DataFile};
@@ -179,6 +181,8 @@ pub struct Game {
     pub initial: InitialWindow,
     /// The true system, when it is known (for `known`, comparisons and `simulate`).
     pub system: Option<System>,
+    /// Signals no player controls (none unless [`Game::with_exogenous`] adds them).
+    pub exogenous: Exogenous,
 }
 
 impl Game {
@@ -196,11 +200,67 @@ impl Game {
             data,
             initial,
             system,
+            exogenous: Exogenous::default(),
         };
         validate::validate(&game)?;
         Ok(game)
     }
 
+    /// The game with exogenous signals; their records, initial window and future are checked
+    /// against the game's trajectories and T_ini, each broken rule naming the field.
+    pub fn with_exogenous(mut self, exogenous: Exogenous) -> Result<Game, GameError> {
+        validate::exogenous(&self, &exogenous)?;
+        self.exogenous = exogenous;
+        Ok(self)
+    }
+
+    /// m + m_w: the width of the stage input ũ_t = col(u^1_t, …, u^N_t, w_t) that the data layers
+    /// see (m when there is no exogenous signal).
+    pub fn m_total(&self) -> usize {
+        self.m() + self.exogenous.channels()
+    }
+
+    /// The offline trajectories with the exogenous records appended to the inputs (ũ = [u | w],
+    /// len × (m + m_w)): what the Hankel matrices are built from. Borrowed when there is no
+    /// exogenous signal.
+    pub fn input_data(&self) -> std::borrow::Cow<'_, [Trajectory]> {
+        if self.exogenous.is_empty() {
+            return std::borrow::Cow::Borrowed(&self.data);
+        }
+        std::borrow::Cow::Owned(
+            self.data
+                .iter()
+                .zip(&self.exogenous.records)
+                .map(|(traj, w)| Trajectory {
+                    u: Signal::from_mat(append_columns(traj.u.as_ref(), w.as_ref()).as_ref()),
+                    y: traj.y.clone(),
+                })
+                .collect(),
+        )
+    }
+
+    /// The initial window with the exogenous values appended to the inputs (ũ_ini = [u_ini | w_ini]).
+    pub fn input_initial(&self) -> InitialWindow {
+        InitialWindow {
+            u: append_columns(self.initial.u.as_ref(), self.exogenous.initial.as_ref()),
+            y: self.initial.y.clone(),
+        }
+    }
+}
+
+/// [a | b] for matrices of the same number of rows (b may have no columns).
+fn append_columns(a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) -> Mat<f64> {
+    let ma = a.ncols();
+    Mat::from_fn(a.nrows(), ma + b.ncols(), |r, c| {
+        if c < ma {
+            a[(r, c)]
+        } else {
+            b[(r, c - ma)]
+        }
+    })
+}
+
+impl Game {
     /// N, the number of players.
     pub fn n_players(&self) -> usize {
         self.players.len()

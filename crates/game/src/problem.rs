@@ -10,7 +10,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::matrix::{mat_from_rows, Rows};
 use crate::{
-    source, Game, GameError, InitialWindow, Objective, Player, Reference, System, Trajectory,
+    source, Exogenous, Future, Game, GameError, InitialWindow, Objective, Player, Reference,
+    System, Trajectory,
 };
 
 /// The problem file as written by users (before validation).
@@ -28,6 +29,29 @@ pub struct ProblemFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     /// The known system, when given.
     pub system: Option<SystemSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Signals no player controls, and the constant input of affine dynamics.
+    pub exogenous: Option<ExogenousSpec>,
+}
+
+/// The exogenous signals as written in the file.
+///
+/// `signals` names the m_w recorded channels (each data entry and `initial` then carry a `w`
+/// of m_w columns); `future` gives w_1, w_2, … like a reference: one m_w-vector held constant,
+/// or a list of m_w-vectors, one per step t = 1, 2, …. `affine: true` appends the constant
+/// channel 1, recorded as ones and held at 1, which needs neither records nor a future.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExogenousSpec {
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    /// The names of the recorded channels, in order.
+    pub signals: Vec<String>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    /// Adds the constant input 1 (affine dynamics).
+    pub affine: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// w_1, w_2, …: one vector (held constant) or one vector per step.
+    pub future: Option<ReferenceSpec>,
 }
 
 /// One player as written in the file.
@@ -127,6 +151,12 @@ pub struct DataSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     /// The output columns of `file`.
     pub y_columns: Option<ColumnsSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The recorded exogenous signals (len × m_w), inline or a file.
+    pub w: Option<MatrixSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// The exogenous columns of `file`.
+    pub w_columns: Option<ColumnsSpec>,
 }
 
 /// The initial window u_ini, y_ini: T_ini rows each, oldest first.
@@ -137,6 +167,9 @@ pub struct WindowSpec {
     pub u: Rows,
     /// y_{−T_ini+1} … y_0, one row each.
     pub y: Rows,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// w_{−T_ini+1} … w_0, one row each (with exogenous signals).
+    pub w: Option<Rows>,
 }
 
 /// The known system and x_1.
@@ -229,16 +262,34 @@ impl ProblemFile {
         // (no rows to check its width against) must not stand for a matrix of any width.
         crate::validate::players(self.t_ini, &players)?;
         let m: usize = players.iter().map(|pl| pl.inputs).sum();
+        let exo = self.exogenous.as_ref();
+        let mw = exo.map_or(0, |x| x.signals.len());
         let mut data = Vec::with_capacity(self.data.len());
+        let mut records = Vec::with_capacity(self.data.len());
         for (s, spec) in self.data.iter().enumerate() {
-            data.push(trajectory(s, spec, base_dir, m, p)?);
+            let (traj, w) = trajectory(s, spec, base_dir, m, p, mw)?;
+            data.push(traj);
+            records.push(w);
         }
         let initial = InitialWindow {
             u: matrix("initial.u", &self.initial.u, m)?,
             y: matrix("initial.y", &self.initial.y, p)?,
         };
+        let w_ini = match (&self.initial.w, mw) {
+            (None, 0) => faer::Mat::zeros(initial.u.nrows(), 0),
+            (Some(_), 0) => return Err(undeclared("initial.w")),
+            (Some(w), _) => matrix("initial.w", w, mw)?,
+            (None, _) => return Err(missing_record("initial.w", exo)),
+        };
         let system = self.system.as_ref().map(system).transpose()?;
-        Game::new(self.t_ini, players, data, initial, system)
+        let game = Game::new(self.t_ini, players, data, initial, system)?;
+        match exo {
+            None => Ok(game),
+            Some(spec) => {
+                let exogenous = exogenous(spec, records, w_ini)?;
+                game.with_exogenous(exogenous)
+            }
+        }
     }
 
     /// The problem file of a validated game, every matrix inline and every player named: what
@@ -279,11 +330,14 @@ impl ProblemFile {
                     file: None,
                     u_columns: None,
                     y_columns: None,
+                    w: None,
+                    w_columns: None,
                 })
                 .collect(),
             initial: WindowSpec {
                 u: rows(game.initial.u.as_ref()),
                 y: rows(game.initial.y.as_ref()),
+                w: None,
             },
             system: game.system.as_ref().map(|sys| SystemSpec {
                 a: rows(sys.a.as_ref()),
@@ -292,7 +346,38 @@ impl ProblemFile {
                 d: rows(sys.d.as_ref()),
                 x1: sys.x1.as_ref().map(|x| x.iter().copied().collect()),
             }),
+            exogenous: None,
         }
+        .with_exogenous_of(game)
+    }
+
+    /// The exogenous declaration and records of `game` written back (the constant channel of an
+    /// affine game as `"affine": true`, without records).
+    fn with_exogenous_of(mut self, game: &Game) -> ProblemFile {
+        let x = &game.exogenous;
+        if x.is_empty() {
+            return self;
+        }
+        let recorded = x.channels() - usize::from(x.affine);
+        let rows = |m: faer::MatRef<'_, f64>| crate::matrix::mat_to_rows(m.get(.., ..recorded));
+        if recorded > 0 {
+            for (spec, w) in self.data.iter_mut().zip(&x.records) {
+                spec.w = Some(MatrixSpec::Inline(rows(w.as_ref())));
+            }
+            self.initial.w = Some(rows(x.initial.as_ref()));
+        }
+        let future = match &x.future {
+            Future::Constant(w) => {
+                ReferenceSpec::Constant(w.iter().take(recorded).copied().collect())
+            }
+            Future::PerStep(w) => ReferenceSpec::PerStage(rows(w.transpose())),
+        };
+        self.exogenous = Some(ExogenousSpec {
+            signals: x.names[..recorded].to_vec(),
+            affine: x.affine,
+            future: (recorded > 0).then_some(future),
+        });
+        self
     }
 
     /// Reads, parses and validates a problem file (data files relative to its folder).
@@ -367,20 +452,28 @@ fn trajectory(
     base: &Path,
     m: usize,
     p: usize,
-) -> Result<Trajectory, GameError> {
+    mw: usize,
+) -> Result<(Trajectory, faer::Mat<f64>), GameError> {
     let field = |name: &str| format!("data[{s}].{name}");
-    let (u, y) = match (&spec.u, &spec.y, &spec.file) {
+    let (u, y, w) = match (&spec.u, &spec.y, &spec.file) {
         (Some(u), Some(y), None) => {
-            if spec.u_columns.is_some() || spec.y_columns.is_some() {
+            if spec.u_columns.is_some() || spec.y_columns.is_some() || spec.w_columns.is_some() {
                 return Err(GameError::invalid(field("u_columns"), "column selections go with \"file\", not with \"u\"/\"y\""));
             }
-            (matrix_source(&field("u"), u, base, m)?, matrix_source(&field("y"), y, base, p)?)
+            (matrix_source(&field("u"), u, base, m)?, matrix_source(&field("y"), y, base, p)?, None)
         }
         (None, None, Some(file)) => {
             let (Some(uc), Some(yc)) = (&spec.u_columns, &spec.y_columns) else {
                 return Err(GameError::invalid(field("file"), "a data file needs both \"u_columns\" and \"y_columns\""));
             };
-            source::read_columns(&base.join(file), file, uc, yc, m, p)?
+            if spec.w_columns.is_some() && spec.w.is_some() {
+                return Err(GameError::invalid(field("w"), "give the exogenous records either as \"w\" or as \"w_columns\" of \"file\", not both"));
+            }
+            if spec.w_columns.is_some() && mw == 0 {
+                return Err(undeclared(&field("w_columns")));
+            }
+            let wc = spec.w_columns.as_ref().map(|c| (c, mw));
+            source::read_columns(&base.join(file), file, uc, yc, m, p, wc)?
         }
         _ => {
             return Err(GameError::invalid(
@@ -399,7 +492,110 @@ fn trajectory(
             ),
         ));
     }
-    Ok(Trajectory::new(u, y))
+    let w = match (w, &spec.w, mw) {
+        (Some(w), _, _) => w,
+        (None, None, 0) => faer::Mat::zeros(u.nrows(), 0),
+        (None, Some(_), 0) => return Err(undeclared(&field("w"))),
+        (None, Some(w), _) => matrix_source(&field("w"), w, base, mw)?,
+        (None, None, _) => return Err(missing_record(&field("w"), None)),
+    };
+    if w.nrows() != u.nrows() {
+        return Err(GameError::invalid(
+            field("w"),
+            format!(
+                "has {} rows but u has {}; every time step needs its exogenous values",
+                w.nrows(),
+                u.nrows()
+            ),
+        ));
+    }
+    Ok((Trajectory::new(u, y), w))
+}
+
+fn undeclared(field: &str) -> GameError {
+    GameError::invalid(
+        field,
+        "exogenous values given, but \"exogenous\" declares no \"signals\"",
+    )
+}
+
+fn missing_record(field: &str, spec: Option<&ExogenousSpec>) -> GameError {
+    let names = spec
+        .map(|x| format!(" {:?}", x.signals))
+        .unwrap_or_default();
+    GameError::invalid(
+        field,
+        format!("missing: the exogenous signals{names} need their recorded values here"),
+    )
+}
+
+/// The declared signals with their records, plus the constant channel of `"affine": true`.
+fn exogenous(
+    spec: &ExogenousSpec,
+    mut records: Vec<faer::Mat<f64>>,
+    mut initial: faer::Mat<f64>,
+) -> Result<Exogenous, GameError> {
+    let field = "exogenous.future";
+    let mw = spec.signals.len();
+    let mut future = match (&spec.future, mw) {
+        (None, 0) => Future::Constant(faer::Col::zeros(0)),
+        (Some(_), 0) => {
+            return Err(GameError::invalid(
+                field,
+                "a future is given, but \"exogenous\" declares no \"signals\"",
+            ))
+        }
+        (None, _) => {
+            return Err(GameError::invalid(
+                field,
+                format!(
+                    "missing: the signals {:?} need their future values (one vector held constant, or one per step)",
+                    spec.signals
+                ),
+            ))
+        }
+        (Some(ReferenceSpec::Constant(w)), _) => {
+            if w.len() != mw {
+                return Err(GameError::invalid(
+                    field,
+                    format!("has {} entries, expected m_w = {mw} (one per signal)", w.len()),
+                ));
+            }
+            Future::Constant(faer::Col::from_fn(mw, |k| w[k]))
+        }
+        (Some(ReferenceSpec::PerStage(rows)), _) => {
+            Future::PerStep(matrix(field, rows, mw)?.transpose().to_owned())
+        }
+    };
+    let mut names = spec.signals.clone();
+    if spec.affine {
+        names.push("1".into());
+        let one = |w: faer::Mat<f64>| {
+            let k = w.ncols();
+            faer::Mat::from_fn(w.nrows(), k + 1, |r, c| if c < k { w[(r, c)] } else { 1.0 })
+        };
+        records = records.into_iter().map(one).collect();
+        initial = one(initial);
+        future = match future {
+            Future::Constant(w) => {
+                let k = w.nrows();
+                Future::Constant(faer::Col::from_fn(
+                    k + 1,
+                    |r| if r < k { w[r] } else { 1.0 },
+                ))
+            }
+            Future::PerStep(w) => {
+                Future::PerStep(one(w.transpose().to_owned()).transpose().to_owned())
+            }
+        };
+    }
+    Ok(Exogenous {
+        names,
+        records,
+        initial,
+        future,
+        affine: spec.affine,
+    })
 }
 
 fn matrix_source(

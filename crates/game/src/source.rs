@@ -107,6 +107,9 @@ pub(crate) fn read_matrix(path: &Path, name: &str, ncols: usize) -> Result<Mat<f
     Ok(mat)
 }
 
+/// The u, y and (when asked for) w columns of one data file.
+pub(crate) type Selected = (Mat<f64>, Mat<f64>, Option<Mat<f64>>);
+
 /// Reads one file holding both u and y; `u`, `y` select m and p of its columns.
 pub(crate) fn read_columns(
     path: &Path,
@@ -115,7 +118,8 @@ pub(crate) fn read_columns(
     y: &ColumnsSpec,
     m: usize,
     p: usize,
-) -> Result<(Mat<f64>, Mat<f64>), GameError> {
+    w: Option<(&ColumnsSpec, usize)>,
+) -> Result<Selected, GameError> {
     let table = match DataFile::from_path(path, name)? {
         DataFile::Csv => read_text(path, name)?,
         DataFile::Npy => {
@@ -144,7 +148,19 @@ pub(crate) fn read_columns(
             table.mat[(i, cols[j])]
         })
     };
-    Ok((pick(&u_cols), pick(&y_cols)))
+    let w = match w {
+        Some((spec, mw)) => Some(pick(&select(
+            name,
+            &table,
+            "w_columns",
+            spec,
+            mw,
+            "m_w",
+            "exogenous signals",
+        )?)),
+        None => None,
+    };
+    Ok((pick(&u_cols), pick(&y_cols), w))
 }
 
 /// A matrix read from a file, with the header of a text file.

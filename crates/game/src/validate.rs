@@ -2,7 +2,7 @@
 
 use faer::{MatRef, Side};
 
-use crate::{Game, GameError, Objective, Player, Reference};
+use crate::{Exogenous, Future, Game, GameError, Objective, Player, Reference};
 
 /// Relative tolerance of the symmetry test: |a_ij − a_ji| ≤ SYMMETRY_TOL · max(1, max|a|).
 pub const SYMMETRY_TOL: f64 = 1e-10;
@@ -197,6 +197,75 @@ pub(crate) fn players(t_ini: usize, players: &[Player]) -> Result<(), GameError>
                 }
                 finite(&f("reference"), l.as_ref())?;
             }
+        }
+    }
+    Ok(())
+}
+
+/// The rules of the exogenous signals, against the game's trajectories and T_ini: a record per
+/// trajectory of its length and m_w columns, T_ini initial rows, a future of m_w entries per
+/// step, every value finite, and the constant channel of an affine game equal to 1 throughout.
+pub(crate) fn exogenous(g: &Game, x: &Exogenous) -> Result<(), GameError> {
+    let mw = x.channels();
+    if mw == 0 {
+        return Err(inv(
+            "exogenous",
+            "declares no signal: name at least one in \"signals\", or set \"affine\": true",
+        ));
+    }
+    if x.records.len() != g.data.len() {
+        return Err(inv(
+            "exogenous",
+            format!(
+                "{} records for {} trajectories; every data entry needs its \"w\"",
+                x.records.len(),
+                g.data.len()
+            ),
+        ));
+    }
+    let constant = x.affine.then_some(mw - 1);
+    let ones = |field: &str, a: MatRef<'_, f64>| -> Result<(), GameError> {
+        match constant {
+            Some(c) if (0..a.nrows()).any(|r| a[(r, c)] != 1.0) => Err(inv(
+                field,
+                format!("channel {c} is the constant of an affine game and must be 1 throughout"),
+            )),
+            _ => Ok(()),
+        }
+    };
+    for (s, (w, traj)) in x.records.iter().zip(&g.data).enumerate() {
+        let f = format!("data[{s}].w");
+        dims(&f, w.as_ref(), traj.len(), mw)?;
+        finite(&f, w.as_ref())?;
+        ones(&f, w.as_ref())?;
+    }
+    dims("initial.w", x.initial.as_ref(), g.t_ini, mw)?;
+    finite("initial.w", x.initial.as_ref())?;
+    ones("initial.w", x.initial.as_ref())?;
+    let field = "exogenous.future";
+    match &x.future {
+        Future::Constant(w) => {
+            if w.nrows() != mw {
+                return Err(inv(
+                    field,
+                    format!("has {} entries, expected m_w = {mw}", w.nrows()),
+                ));
+            }
+            finite(field, w.as_ref().as_mat())?;
+            ones(field, w.as_ref().as_mat().transpose())?;
+        }
+        Future::PerStep(w) => {
+            if w.ncols() == 0 {
+                return Err(inv(field, "a per-step future needs at least one step"));
+            }
+            if w.nrows() != mw {
+                return Err(inv(
+                    field,
+                    format!("steps have {} entries, expected m_w = {mw}", w.nrows()),
+                ));
+            }
+            finite(field, w.as_ref())?;
+            ones(field, w.transpose())?;
         }
     }
     Ok(())
