@@ -90,6 +90,7 @@ pub struct CheckDoc {
 
 /// The `check` document and the rank report behind it (its singular values feed the figures).
 pub fn check(game: &Game, opts: &CheckOptions) -> Result<(CheckDoc, RankReport), Error> {
+    crate::DataOptions::no_exogenous(game, "check")?;
     let data = &opts.data;
     let mut rank_opts = data.rank_options()?;
     rank_opts.max_depth = opts.l_max;

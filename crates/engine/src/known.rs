@@ -77,6 +77,7 @@ impl KnownDoc {
 
 /// The known-dynamics equilibrium of `game`'s system.
 pub fn known(game: &Game, opts: &KnownOptions) -> Result<KnownDoc, Error> {
+    crate::DataOptions::no_exogenous(game, "known")?;
     let sys = game
         .system
         .as_ref()

@@ -125,7 +125,7 @@ impl DataOptions {
             rank: self.rank_options()?,
             estimator: self.estimator,
         };
-        let estimate = ddgame_hankel::estimate(&game.data, game.t_ini, t_max, &opts)
+        let estimate = ddgame_hankel::estimate(&game.input_data(), game.t_ini, t_max, &opts)
             .map_err(|e| Error::from(e).prefixed(arg))?;
         let (z0, initial) = self.initial_window(game, &estimate)?;
         Ok(Prepared {
@@ -145,7 +145,7 @@ impl DataOptions {
         est: &Estimate,
     ) -> Result<(Col<f64>, InitialAssessment), Error> {
         let pred = &est.predictors;
-        let z = game.initial.stacked();
+        let z = game.input_initial().stacked();
         let mut a = pred.assess_initial(z.as_ref(), &est.noise, self.initial_tol);
         if self.strict_initial && a.verdict != InitialVerdict::Consistent {
             a.verdict = InitialVerdict::Inconsistent;
@@ -172,6 +172,16 @@ impl DataOptions {
                 )))
             }
         }
+    }
+
+    /// Refuses a game with exogenous signals in a command that does not take them yet.
+    pub fn no_exogenous(game: &Game, command: &str) -> Result<(), Error> {
+        if game.exogenous.is_empty() {
+            return Ok(());
+        }
+        Err(Error::input(format!(
+            "exogenous: `{command}` does not take exogenous signals or \"affine\" yet (`solve` does)"
+        )))
     }
 
     /// Refuses a solver larger than the memory budget before it is allocated.

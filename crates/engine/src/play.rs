@@ -48,6 +48,7 @@ impl Default for PlayOptions {
 
 /// `opts.steps` steps of receding-horizon play from the game's initial window.
 pub fn play(game: &Game, opts: &PlayOptions) -> Result<Play, Error> {
+    crate::DataOptions::no_exogenous(game, "play")?;
     if opts.horizons.len() != game.n_players() {
         return Err(Error::input(format!(
             "--horizons: {} given, one per player ({}) needed",

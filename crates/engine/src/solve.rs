@@ -71,6 +71,22 @@ pub struct SolveDoc {
 pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
     positive("--max-condition", opts.max_condition)?;
     let horizon = opts.horizon;
+    let exo = &game.exogenous;
+    if exo.affine {
+        return Err(Error::input(
+            "exogenous.affine: the constant input is not persistently exciting (it adds 1 to the rank of H_L, not L), and the data layer does not count it so yet; keep the constant as a state instead",
+        ));
+    }
+    let future = if exo.is_empty() {
+        None
+    } else {
+        Some(exo.horizon(horizon).ok_or_else(|| {
+            Error::input(format!(
+                "exogenous.future: gives {} steps, --horizon {horizon} needs {horizon}",
+                exo.steps().unwrap_or(0)
+            ))
+        })?)
+    };
     let prep = opts
         .data
         .prepare(game, horizon, &format!("--horizon {horizon}"))?;
@@ -82,8 +98,17 @@ pub fn solve(game: &Game, opts: &SolveOptions) -> Result<SolveDoc, Error> {
         ..Default::default()
     };
     let mut solver = Solver::new(dims, settings);
-    solver.solve(pred, game.costs(), horizon)?;
+    match &future {
+        None => solver.solve(pred, game.costs(), horizon)?,
+        Some(w) => solver.solve_exogenous(pred, game.costs(), horizon, w.as_ref())?,
+    };
     let mut eq = solver.equilibrium(z0.as_ref());
+    // The players' rows only: the exogenous rows are (0, w_t).
+    let m = game.m();
+    for st in &mut eq.stages {
+        st.k.truncate(m);
+        st.l.truncate(m);
+    }
     own_values(game, &mut eq.cost);
     for (v, pl) in eq.value.iter_mut().zip(&game.players) {
         let sign = pl.objective.sign();

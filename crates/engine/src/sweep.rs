@@ -138,6 +138,7 @@ pub fn sweep(
     opts: &SweepOptions,
     progress: Option<&(dyn Fn() + Sync)>,
 ) -> Result<SweepDoc, Error> {
+    crate::DataOptions::no_exogenous(game, "sweep")?;
     let (a, data, t_max) = (&opts.settings, &opts.data, opts.t_max);
     positive("--tol", a.tol)?;
     positive("--max-condition", a.max_condition)?;
