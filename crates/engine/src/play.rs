@@ -67,6 +67,7 @@ fn admit_trajectory(game: &Game, opts: &PlayOptions) -> Result<(), Error> {
 
 /// `opts.steps` steps of receding-horizon play from the game's initial window.
 pub fn play(game: &Game, opts: &PlayOptions) -> Result<Play, Error> {
+    crate::DataOptions::no_exogenous(game, "play")?;
     if opts.horizons.len() != game.n_players() {
         return Err(Error::input(format!(
             "--horizons: {} given, one per player ({}) needed",

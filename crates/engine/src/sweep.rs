@@ -147,6 +147,7 @@ pub fn sweep(
     opts: &SweepOptions,
     progress: Option<&(dyn Fn() + Sync)>,
 ) -> Result<SweepDoc, Error> {
+    crate::DataOptions::no_exogenous(game, "sweep")?;
     opts.bootstrap.check()?;
     let mut doc = sweep_once(game, opts, progress)?;
     doc.bootstrap = bootstrap(game, opts, &doc.estimate, &last_horizon(&doc))?;
