@@ -58,6 +58,9 @@ class Game:
     def play(self, options: _Options = None) -> Document:
         """``ddgame play`` (options need ``horizons``)."""
 
+    def verify(self, options: _Options = None) -> Document:
+        """``ddgame verify`` (options: ``horizon``, ``receding``, ``profile``, …)."""
+
     def report(self, options: _Options = None) -> Document:
         """``ddgame report``'s check and sweep."""
 

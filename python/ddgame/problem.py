@@ -34,6 +34,7 @@ from .results import (
     ReportResult,
     SolveResult,
     SweepResult,
+    VerifyResult,
     wrap,
 )
 
@@ -410,6 +411,26 @@ class Problem:
         """
         o = _options(options, horizons=list(horizons), steps=steps)
         return wrap(self._game.play(o), self._players_meta())  # type: ignore[return-value]
+
+    def verify(
+        self,
+        horizon: Optional[int] = None,
+        *,
+        receding: bool = False,
+        profile: Optional[PathLike] = None,
+        **options: Any,
+    ) -> VerifyResult:
+        """``ddgame verify --horizon T``: the Nash certificate — each player's regret, what it
+        could save by deviating alone — of Algorithm 1's equilibrium of the T-stage game, of the
+        receding-horizon profile of horizon T (``receding=True``), or of the profile in a JSON
+        file (``profile=PATH``: the layout of ``solve``'s output). Options: ``method``,
+        ``max_condition`` and the data options.
+        """
+        o = _options(options, horizon=horizon)
+        o["receding"] = receding
+        if profile is not None:
+            o["profile"] = os.fspath(profile)
+        return wrap(self._game.verify(o), self._players_meta())  # type: ignore[return-value]
 
     def report(self, t_max: int = 50, **options: Any) -> ReportResult:
         """``ddgame report``'s computations (report.json): the check and the sweep together.

@@ -31,6 +31,7 @@ __all__ = [
     "PlayResult",
     "PlayTrajectory",
     "ReportResult",
+    "VerifyResult",
 ]
 
 #: (name, inputs) of each player, in order: what the figures and frames label rows with.
@@ -560,6 +561,35 @@ class PlayResult(_ClosedLoop, _Result):
     l = _Key[np.ndarray]("""The constant part played: player i's entries of L_1(T_i).""", _vector)
 
 
+class VerifyResult(_Result):
+    """What ``ddgame verify`` prints: the Nash certificate of a strategy profile — each player's
+    cost, best response and regret (what deviating alone would save), on the data-driven
+    predictors and, when the problem gives its system, on the true system."""
+
+    _kind = "verify"
+
+    _keys = ("profile", "game", "horizon", "true_system_note")
+
+    profile = _Key[str]("""``equilibrium``, ``receding`` or ``file``: where the profile came from.""")
+
+    game = _Key[str]("""``finite`` (the T-stage game) or ``infinite`` (the discounted game).""")
+
+    horizon = _Key[Optional[int]]("""T (None for a stationary profile from a file).""")
+
+    @property
+    def predictors(self) -> Dict[str, Any]:
+        """The certificate on the data-driven predictors: ``players`` (each with ``cost``,
+        ``best_response``, ``regret``, ``relative``), ``max_regret``, ``max_relative``."""
+        return self._get("predictors")
+
+    @property
+    def true_system(self) -> Optional[Dict[str, Any]]:
+        """The same certificate on the problem's true system, or None."""
+        return self._get("true_system")
+
+    true_system_note = _Key[Optional[str]]("""Why there is no true-system certificate, or None.""")
+
+
 class ReportResult(_Result):
     """What ``ddgame report`` writes to report.json: the check and the sweep together."""
 
@@ -587,6 +617,7 @@ def wrap(doc: Any, players: Optional[PlayersMeta] = None) -> _Result:
         "sweep": SweepResult,
         "play": PlayResult,
         "report": ReportResult,
+        "verify": VerifyResult,
     }[doc.kind]
     return cls(doc, players)
 

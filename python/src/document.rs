@@ -1,6 +1,6 @@
 //! `Document`: one command's result, the command line's JSON document and what goes with it.
 
-use ddgame_engine::{CheckDoc, KnownDoc, ReportDoc, SolveDoc, SweepDoc};
+use ddgame_engine::{CheckDoc, KnownDoc, ReportDoc, SolveDoc, SweepDoc, VerifyDoc};
 use ddgame_horizon::Play;
 use ddgame_oracle::{KnownFinite, KnownInfinite};
 use numpy::PyArray1;
@@ -23,6 +23,7 @@ pub enum Doc {
     Known(KnownDoc),
     Sweep(SweepDoc),
     Play(Play),
+    Verify(VerifyDoc),
     Report(ReportDoc, Vec<Vec<f64>>),
 }
 
@@ -54,6 +55,7 @@ impl Doc {
             Doc::Known(k) => k.kind(),
             Doc::Sweep(_) => "sweep",
             Doc::Play(_) => "play",
+            Doc::Verify(_) => "verify",
             Doc::Report(..) => "report",
         }
     }
@@ -66,6 +68,7 @@ impl Doc {
             Doc::Known(d) => serde_json::to_value(d),
             Doc::Sweep(d) => serde_json::to_value(d),
             Doc::Play(d) => serde_json::to_value(d),
+            Doc::Verify(d) => serde_json::to_value(d),
             Doc::Report(d, _) => serde_json::to_value(d),
         }
     }
@@ -78,6 +81,7 @@ impl Doc {
             Doc::Known(d) => serde_json::to_string_pretty(d),
             Doc::Sweep(d) => serde_json::to_string_pretty(d),
             Doc::Play(d) => serde_json::to_string_pretty(d),
+            Doc::Verify(d) => serde_json::to_string_pretty(d),
             Doc::Report(d, _) => serde_json::to_string_pretty(d),
         }?;
         s.push('\n');
@@ -92,6 +96,7 @@ impl Doc {
             Doc::Known(KnownDoc::Infinite(d)) => encode(d),
             Doc::Sweep(d) => encode(d),
             Doc::Play(d) => encode(d),
+            Doc::Verify(d) => encode(d),
             Doc::Report(d, s) => encode(&(d, s)),
         }
     }
@@ -107,6 +112,7 @@ impl Doc {
             "known-infinite" => Doc::Known(KnownDoc::Infinite(decode::<KnownInfinite>(b)?)),
             "sweep" => Doc::Sweep(decode(b)?),
             "play" => Doc::Play(decode(b)?),
+            "verify" => Doc::Verify(decode(b)?),
             "report" => {
                 let (d, s) = decode(b)?;
                 Doc::Report(d, s)

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use ddgame_engine::{
     CheckOptions, Error, KnownOptions, PlayOptions, ReportOptions, SimulateOptions, SolveOptions,
-    SweepOptions,
+    SweepOptions, VerifyOptions,
 };
 use ddgame_game::problem::ProblemFile;
 use ddgame_game::{InitialWindow, Objective, Player, Reference, System, Trajectory};
@@ -453,6 +453,15 @@ impl Game {
     fn play(&self, py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Document> {
         self.run(py, options, |g, o: &PlayOptions| {
             Ok(Document::new(Doc::Play(ddgame_engine::play(g, o)?)))
+        })
+    }
+
+    /// `verify`: the Nash certificate of a profile (Algorithm 1's equilibrium, the
+    /// receding-horizon profile, or a profile file).
+    #[pyo3(signature = (options=None))]
+    fn verify(&self, py: Python<'_>, options: Option<&Bound<'_, PyDict>>) -> PyResult<Document> {
+        self.run(py, options, |g, o: &VerifyOptions| {
+            Ok(Document::new(Doc::Verify(ddgame_engine::verify(g, o)?)))
         })
     }
 

@@ -64,6 +64,12 @@ CASES = [
         ["play", "--horizons", "1,1", "--steps", "5000"],
         lambda p: p.play([1, 1], steps=5000),
     ),
+    ("verify", ["verify", "--horizon", "20"], lambda p: p.verify(20)),
+    (
+        "verify receding",
+        ["verify", "--horizon", "15", "--receding"],
+        lambda p: p.verify(15, receding=True),
+    ),
     (
         "sweep null costs",
         ["sweep", "--t-max", "2", "--steps", "5000"],
@@ -78,6 +84,18 @@ def test_every_command_prints_what_to_dict_gives(paper, name, args, call):
     result = call(paper)
     bits_equal(result.to_dict(), doc)
     assert result.to_json() == text
+
+
+def test_verify_certifies_a_solve_written_by_the_command_line(paper, tmp_path):
+    path = tmp_path / "s.json"
+    code, _, err = cli("solve", PROBLEM, "--horizon", "12", "-o", path)
+    assert code == 0, err
+    _, doc = cli_json("verify", PROBLEM, "--profile", path)
+    result = paper.verify(profile=path)
+    bits_equal(result.to_dict(), doc)
+    assert result.profile == "file" and result.horizon == 12
+    for player in result.predictors["players"]:
+        assert abs(player["regret"]) <= 1e-10 * max(abs(player["cost"]), 1.0)
 
 
 def test_the_printed_d_problem_projected(tmp_path):
