@@ -160,7 +160,8 @@ fn a_killed_report_leaves_every_file_whole() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| !n.starts_with('.'))
         .collect();
-    assert_eq!(names.len(), 7, "{names:?}");
+    // report.json and four figures (gains, costs, singular values, ε-Nash gap) as SVG and PNG.
+    assert_eq!(names.len(), 9, "{names:?}");
     let mut moments = Moments::new();
     for round in 0..ROUNDS {
         if start.elapsed() > BUDGET {
