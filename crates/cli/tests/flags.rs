@@ -82,25 +82,19 @@ fn one_horizon_has_nothing_to_compare_and_says_so() {
 fn report_summary_speaks_the_flags_words_and_quiet_silences_it() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("flags_report");
     let d = dir.to_str().unwrap();
-    let (code, out, _) = run(&[
+    let paper = paper();
+    let report = [
         "report",
-        paper().to_str().unwrap(),
+        paper.to_str().unwrap(),
         "--t-max",
         "5",
         "--out-dir",
         d,
-    ]);
+    ];
+    let (code, out, _) = run(&report);
     assert_eq!(code, 0);
     assert!(out.contains("sweep T = 1..5 (window)"), "{out}");
-    let (code, out, _) = run(&[
-        "--quiet",
-        "report",
-        paper().to_str().unwrap(),
-        "--t-max",
-        "5",
-        "--out-dir",
-        d,
-    ]);
+    let (code, out, _) = run(&[&["--quiet"], &report[..]].concat());
     assert_eq!(code, 0);
     assert_eq!(out, "");
     assert!(dir.join("report.json").is_file());
