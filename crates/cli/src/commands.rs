@@ -29,11 +29,17 @@ pub struct Cli {
     /// The subcommand.
     pub command: Command,
     /// Print nothing but the result (and errors).
-    #[arg(long, global = true)]
+    #[arg(long, global = true, help_heading = "Global options")]
     pub quiet: bool,
     /// Print errors on stderr as JSON (`--error-format json`); `--format json` of a command does
     /// the same.
-    #[arg(long, global = true, value_enum, default_value = "text")]
+    #[arg(
+        long,
+        global = true,
+        value_enum,
+        default_value = "text",
+        help_heading = "Global options"
+    )]
     pub error_format: ErrorFormatArg,
 }
 

@@ -99,3 +99,31 @@ fn report_summary_speaks_the_flags_words_and_quiet_silences_it() {
     assert_eq!(out, "");
     assert!(dir.join("report.json").is_file());
 }
+
+#[test]
+fn global_options_are_listed_apart_from_the_commands() {
+    let (code, help, _) = run(&["check", "--help"]);
+    assert_eq!(code, 0);
+    let heading = help.find("Global options:").expect("a global heading");
+    let quiet = help.find("--quiet").expect("--quiet listed");
+    let rank = help.find("--rank-tol").expect("check's own flag");
+    assert!(rank < heading && heading < quiet, "{help}");
+}
+
+#[test]
+fn a_list_of_negative_numbers_is_read_as_numbers() {
+    let cli = Cli::try_parse_from([
+        "ddgame",
+        "simulate",
+        "f.json",
+        "--lengths",
+        "10",
+        "--initial-state",
+        "-1,-2.5,-1e-3",
+    ])
+    .unwrap();
+    let Sub::Simulate(a) = cli.command else {
+        panic!("simulate")
+    };
+    assert_eq!(a.opts.initial_state, Some(vec![-1.0, -2.5, -1e-3]));
+}

@@ -27,9 +27,10 @@ pub struct SimulateOptions {
     )]
     pub range: f64,
     /// State at the start of the initial window (x_{−T_ini+1}), comma separated; default zero.
+    // `allow_negative_numbers` reads "-1" but not "-1,-1": the list needs hyphen values.
     #[cfg_attr(
         feature = "clap",
-        arg(long, value_delimiter = ',', allow_negative_numbers = true)
+        arg(long, value_delimiter = ',', allow_hyphen_values = true)
     )]
     pub initial_state: Option<Vec<f64>>,
     /// Keep the file's `initial.u` (if any) instead of drawing new initial inputs.
