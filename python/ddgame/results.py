@@ -276,7 +276,7 @@ class CheckResult(_Result):
     limit_reason = _Key[str]("""Why the next depth fails.""")
 
     rank_tolerance = _Key[Any](
-        """The rank tolerance used: ``"Default"``, ``{"Relative": t}`` or ``{"Absolute": t}``."""
+        """The rank tolerance used: ``{"kind": "default" | "relative" | "absolute", "value": t}`` (``value`` is ``None`` for the default rule)."""
     )
 
     @property

@@ -32,7 +32,7 @@ def test_check_result(paper):
     c = paper.check()
     assert (c.order, c.lag, c.t_limit, c.t_ini) == (3, 2, 164, 2)
     assert c.initial_consistent and c.t_ini_sufficient and not c.t_limit_capped
-    assert c.rank_tolerance == "Default"
+    assert c.rank_tolerance == {"kind": "default", "value": None}
     assert isinstance(c.warnings, list)
     probe = c.probes[2]
     assert (probe.depth, probe.rows, probe.rank, probe.expected_rank) == (3, 12, 9, 9)

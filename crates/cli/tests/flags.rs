@@ -127,3 +127,25 @@ fn a_list_of_negative_numbers_is_read_as_numbers() {
     };
     assert_eq!(a.opts.initial_state, Some(vec![-1.0, -2.5, -1e-3]));
 }
+
+#[test]
+fn the_rank_tolerance_has_one_json_shape() {
+    let shape = |extra: &[&str]| {
+        let (code, out, err) = run(&[&["check", paper().to_str().unwrap()], extra].concat());
+        assert_eq!(code, 0, "{err}");
+        let doc: serde_json::Value = serde_json::from_str(&out).unwrap();
+        doc["rank_tolerance"].clone()
+    };
+    assert_eq!(
+        shape(&[]),
+        serde_json::json!({"kind": "default", "value": null})
+    );
+    assert_eq!(
+        shape(&["--rank-tol", "1e-8"]),
+        serde_json::json!({"kind": "relative", "value": 1e-8})
+    );
+    assert_eq!(
+        shape(&["--rank-abs-tol", "1e-9"]),
+        serde_json::json!({"kind": "absolute", "value": 1e-9})
+    );
+}

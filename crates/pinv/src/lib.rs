@@ -113,7 +113,11 @@ use serde::{Deserialize, Serialize};
 /// A singular value `σ` is kept iff `σ > threshold`, with the threshold given
 /// by [`Tolerance::threshold`]. Default: `σ ≤ max(rows, cols)·ε·σ_1` counts as
 /// zero (the LAPACK rule).
+///
+/// Serialized in one shape whatever the variant, `{"kind": "default" | "relative" | "absolute",
+/// "value": null | t}`, so a reader of a result looks in one place.
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(into = "ToleranceDoc", try_from = "ToleranceDoc")]
 pub enum Tolerance {
     /// Threshold `max(rows, cols) · f64::EPSILON · σ_1`.
     #[default]
@@ -122,6 +126,54 @@ pub enum Tolerance {
     Relative(f64),
     /// Threshold `t`, with `t ≥ 0` (in the units of the matrix entries).
     Absolute(f64),
+}
+
+/// The serialized form of a [`Tolerance`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ToleranceDoc {
+    /// Which rule.
+    pub kind: ToleranceKind,
+    /// Its parameter `t` (`None` for the default rule).
+    pub value: Option<f64>,
+}
+
+/// The rules of [`Tolerance`], by name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ToleranceKind {
+    /// [`Tolerance::Default`].
+    Default,
+    /// [`Tolerance::Relative`].
+    Relative,
+    /// [`Tolerance::Absolute`].
+    Absolute,
+}
+
+impl From<Tolerance> for ToleranceDoc {
+    fn from(t: Tolerance) -> Self {
+        let (kind, value) = match t {
+            Tolerance::Default => (ToleranceKind::Default, None),
+            Tolerance::Relative(t) => (ToleranceKind::Relative, Some(t)),
+            Tolerance::Absolute(t) => (ToleranceKind::Absolute, Some(t)),
+        };
+        ToleranceDoc { kind, value }
+    }
+}
+
+impl TryFrom<ToleranceDoc> for Tolerance {
+    type Error = String;
+
+    fn try_from(doc: ToleranceDoc) -> Result<Self, String> {
+        match (doc.kind, doc.value) {
+            (ToleranceKind::Default, None) => Ok(Tolerance::Default),
+            (ToleranceKind::Relative, Some(t)) => Ok(Tolerance::Relative(t)),
+            (ToleranceKind::Absolute, Some(t)) => Ok(Tolerance::Absolute(t)),
+            (ToleranceKind::Default, Some(_)) => {
+                Err("the default rank tolerance takes no \"value\"".into())
+            }
+            (_, None) => Err("a relative or absolute rank tolerance needs a \"value\"".into()),
+        }
+    }
 }
 
 impl Tolerance {
