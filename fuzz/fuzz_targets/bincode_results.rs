@@ -4,8 +4,8 @@
 //! again, decode from that encoding, and give the same bytes and the same JSON.
 #![no_main]
 
-use ddgame_engine::{CheckDoc, ReportDoc, SolveDoc, SweepDoc};
 use ddgame_cli::output as show;
+use ddgame_engine::{CheckDoc, ReportDoc, SolveDoc, SweepDoc};
 use libfuzzer_sys::fuzz_target;
 use serde::de::DeserializeOwned;
 use serde::Serialize;

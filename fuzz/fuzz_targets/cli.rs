@@ -83,6 +83,9 @@ fuzz_target!(|data: &[u8]| {
     // A result written to `out` is whole: JSON that parses, or ddgame bincode.
     if let Ok(bytes) = std::fs::read(dir.join("out")) {
         let json = serde_json::from_slice::<serde_json::Value>(&bytes).is_ok();
-        assert!(json || bytes.starts_with(ddgame_cli::output::MAGIC), "a torn output");
+        assert!(
+            json || bytes.starts_with(ddgame_cli::output::MAGIC),
+            "a torn output"
+        );
     }
 });

@@ -159,8 +159,14 @@ fn run(
             let w = &game.data[0];
             // What the game holds is what the reader read, column for column.
             if let (Some(mat), Some((u, y))) = (direct, expect) {
-                assert!(w.u.as_ref() == columns(mat, u).as_ref(), "u differs from the file's columns");
-                assert!(w.y.as_ref() == columns(mat, y).as_ref(), "y differs from the file's columns");
+                assert!(
+                    w.u.as_ref() == columns(mat, u).as_ref(),
+                    "u differs from the file's columns"
+                );
+                assert!(
+                    w.y.as_ref() == columns(mat, y).as_ref(),
+                    "y differs from the file's columns"
+                );
             }
             assert!(direct.is_some(), "the game read a file the reader refuses");
         }

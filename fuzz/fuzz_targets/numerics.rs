@@ -8,7 +8,9 @@
 #![no_main]
 
 use ddgame_backward::{Dims, Solver, SolverSettings};
-use ddgame_game::{uniform_inputs, Game, InitialWindow, Objective, Player, Reference, System, Trajectory};
+use ddgame_game::{
+    uniform_inputs, Game, InitialWindow, Objective, Player, Reference, System, Trajectory,
+};
 use ddgame_hankel::{predictors_for_horizon, RankOptions, RankReport, Tolerance};
 use faer::{Col, Mat, MatRef};
 use libfuzzer_sys::arbitrary::{self, Arbitrary};
