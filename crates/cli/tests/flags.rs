@@ -149,3 +149,73 @@ fn the_rank_tolerance_has_one_json_shape() {
         serde_json::json!({"kind": "absolute", "value": 1e-9})
     );
 }
+
+/// The paper's problem with its record cut to `samples` and, if `keep_system` is false, without
+/// its known system: written into a scratch folder.
+fn paper_cut(name: &str, samples: usize, keep_system: bool) -> PathBuf {
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(paper()).unwrap()).unwrap();
+    for field in ["u", "y"] {
+        let rows = doc["data"][0][field].as_array_mut().unwrap();
+        rows.truncate(samples);
+    }
+    if !keep_system {
+        doc.as_object_mut().unwrap().remove("system");
+    }
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("problem.json");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    path
+}
+
+#[test]
+fn report_caps_t_max_at_t_limit_with_a_note() {
+    let file = paper_cut("flags_cap", 60, true);
+    let out_dir = file.with_file_name("out");
+    let args = ["report", file.to_str().unwrap(), "--t-max", "500"];
+    let (code, out, err) = run(&[&args[..], &["--out-dir", out_dir.to_str().unwrap()]].concat());
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("report.json")).unwrap())
+            .unwrap();
+    let t_limit = report["check"]["t_limit"].as_u64().unwrap();
+    assert!(t_limit < 500);
+    assert_eq!(
+        report["sweep"]["horizons"].as_array().unwrap().len() as u64,
+        t_limit
+    );
+    let note = format!("note: --t-max 500 capped at t_limit = {t_limit}");
+    assert!(out.contains(&note), "{out}");
+    assert!(report["notes"][0].as_str().unwrap().contains("capped"));
+}
+
+#[test]
+fn report_says_why_the_known_game_is_not_compared() {
+    let file = paper_cut("flags_known", 60, false);
+    let out_dir = file.with_file_name("out");
+    let (code, out, err) = run(&[
+        "report",
+        file.to_str().unwrap(),
+        "--t-max",
+        "3",
+        "--out-dir",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("known game J^i(x1): not compared, the file gives no \"system\""),
+        "{out}"
+    );
+    let file = paper_cut("flags_known_given", 60, true);
+    let (_, out, _) = run(&[
+        "report",
+        file.to_str().unwrap(),
+        "--t-max",
+        "3",
+        "--out-dir",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert!(!out.contains("not compared"), "{out}");
+    assert!(out.contains("known game J^i(x1) = "), "{out}");
+}

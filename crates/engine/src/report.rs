@@ -43,6 +43,9 @@ pub struct ReportDoc {
     pub check: CheckDoc,
     /// What `sweep` prints.
     pub sweep: SweepDoc,
+    /// What the report changed of what it was asked, and why (e.g. `--t-max` capped at t_limit).
+    #[serde(default)]
+    pub notes: Vec<String>,
 }
 
 /// The check and the sweep of the main job, and the rank report behind the check.
@@ -58,10 +61,22 @@ pub fn report(
             ..Default::default()
         },
     )?;
+    // The main job answers what the data support rather than fail on a horizon too long.
+    let mut notes = Vec::new();
+    let t_limit = check_doc.t_limit;
+    let t_max = if opts.t_max > t_limit && t_limit > 0 {
+        notes.push(format!(
+            "--t-max {} capped at t_limit = {t_limit}, the longest horizon the data support",
+            opts.t_max
+        ));
+        t_limit
+    } else {
+        opts.t_max
+    };
     let sweep_doc = sweep(
         game,
         &SweepOptions {
-            t_max: opts.t_max,
+            t_max,
             settings: opts.settings.clone(),
             data: opts.data.clone(),
             ..Default::default()
@@ -72,6 +87,7 @@ pub fn report(
         ReportDoc {
             check: check_doc,
             sweep: sweep_doc,
+            notes,
         },
         rank,
     ))

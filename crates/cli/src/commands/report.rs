@@ -27,7 +27,7 @@ pub struct ReportArgs {
 }
 
 /// The files `report` writes into `--out-dir`.
-const REPORT_FILES: [&str; 7] = [
+const REPORT_FILES: [&str; 9] = [
     "report.json",
     "gains.svg",
     "gains.png",
@@ -35,6 +35,8 @@ const REPORT_FILES: [&str; 7] = [
     "costs.png",
     "singular_values.svg",
     "singular_values.png",
+    "nash_gap.svg",
+    "nash_gap.png",
 ];
 
 /// Runs `report`.
@@ -85,6 +87,18 @@ fn name(name: &str) -> String {
     }
 }
 
+/// Why the summary has no known-game column, if it has none.
+fn no_known_game(game: &ddgame_game::Game, s: &ddgame_engine::SweepDoc) -> Option<&'static str> {
+    if s.known_cost.is_some() {
+        return None;
+    }
+    Some(match &game.system {
+        None => "the file gives no \"system\"",
+        Some(sys) if sys.x1.is_none() => "the file's \"system\" gives no \"x1\"",
+        Some(_) => "the known game has no cost at x1 (its infinite-horizon equilibrium gives none)",
+    })
+}
+
 /// The human summary printed by `report`.
 fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> String {
     let (c, s) = (&doc.check, &doc.sweep);
@@ -115,6 +129,9 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
     }
     for w in &c.warnings {
         out.push_str(&format!("warning: {}\n", terminal_safe(w)));
+    }
+    for n in &doc.notes {
+        out.push_str(&format!("note: {}\n", terminal_safe(n)));
     }
     out.push_str(&format!(
         "sweep T = 1..{} ({}): {}\n",
@@ -174,6 +191,9 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
             show(last.closed_loop_cost[i])
         ));
     }
+    if let Some(why) = no_known_game(game, s) {
+        out.push_str(&format!("known game J^i(x1): not compared, {why}\n"));
+    }
     if let Some(ts) = &s.true_system {
         out.push_str(
             "on the true system: each player's cost and ε-Nash gap (the most a deviation saves)\n",
@@ -188,7 +208,7 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
             };
             out.push_str(&format!(
                 "  {:<10} T = {pick}: {}   T = {}: {}\n",
-                pl.name,
+                name(&pl.name),
                 at(pick),
                 last.horizon,
                 at(last.horizon)
