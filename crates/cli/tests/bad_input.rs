@@ -413,17 +413,18 @@ const CASES: &[Case] = &[
         stderr: &["65 exceeds what the data support", "t_limit = 64"],
     },
     Case {
-        name: "report --t-max beyond t_limit",
+        // Above t_limit, report caps --t-max with a note (tests/flags.rs); zero is refused.
+        name: "report --t-max 0",
         args: |d| {
             let out = os(&d.join("out"));
             edited(
                 d,
-                &["report", "--t-max", "500", "--out-dir", &out],
+                &["report", "--t-max", "0", "--out-dir", &out],
                 short_data,
             )
         },
         status: 2,
-        stderr: &["500 exceeds what the data support", "t_limit = 64"],
+        stderr: &["--t-max 0", "at least 1"],
     },
     Case {
         name: "known --horizon 0",

@@ -219,3 +219,71 @@ fn report_says_why_the_known_game_is_not_compared() {
     assert!(!out.contains("not compared"), "{out}");
     assert!(out.contains("known game J^i(x1) = "), "{out}");
 }
+
+/// `doc` (a problem file's JSON) written into a scratch folder.
+fn write_problem(name: &str, doc: &serde_json::Value) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("problem.json");
+    std::fs::write(&path, doc.to_string()).unwrap();
+    path
+}
+
+fn paper_json() -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(paper()).unwrap()).unwrap()
+}
+
+#[test]
+fn a_wrong_size_q_is_reported_against_its_own_field() {
+    let eye3 = serde_json::json!([[1, 0, 0], [0, 1, 0], [0, 0, 1]]);
+    for i in 0..2 {
+        let mut doc = paper_json();
+        doc["players"][i]["q"] = eye3.clone();
+        let file = write_problem(&format!("flags_q{i}"), &doc);
+        let (code, _, err) = run(&["check", file.to_str().unwrap()]);
+        assert_eq!(code, 2, "{err}");
+        assert!(
+            err.contains(&format!("players[{i}].q: is 3×3, expected p × p = 2×2"))
+                && err.contains("data[0].y has p = 2 outputs"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn swapped_inputs_and_outputs_are_suggested() {
+    // With D = 0 the outputs follow from the past window, so, read as inputs, they are not
+    // independent of it: the error a swapped record meets.
+    let mut doc = paper_json();
+    doc["system"]["d"] = serde_json::json!([[0.0, 0.0], [0.0, 0.0]]);
+    let strictly_proper = write_problem("flags_swap", &doc);
+    let simulated = strictly_proper.with_file_name("simulated.json");
+    let (code, _, err) = run(&[
+        "simulate",
+        strictly_proper.to_str().unwrap(),
+        "--lengths",
+        "300",
+        "-o",
+        simulated.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&simulated).unwrap()).unwrap();
+    for part in ["/data/0", "/initial"] {
+        let part = doc.pointer_mut(part).unwrap();
+        let u = part["u"].take();
+        part["u"] = part["y"].take();
+        part["y"] = u;
+    }
+    let swapped = write_problem("flags_swap", &doc);
+    let (code, _, err) = run(&["solve", swapped.to_str().unwrap(), "--horizon", "3"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("u and y are swapped"), "{err}");
+}
+
+#[test]
+fn the_memory_budget_error_names_its_flag() {
+    let (code, _, err) = run(&["check", paper().to_str().unwrap(), "--max-elements", "1"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--max-elements"), "{err}");
+}

@@ -256,16 +256,36 @@ impl ProblemFile {
         ProblemFile::from_json(&text)
     }
 
+    /// The number of outputs p before any data file is read: the width of the first inline
+    /// output record (`data[0].y`, then `initial.y`), else the size of `players[0].q`. Each
+    /// size that disagrees is reported against its own field, with where p came from.
+    fn outputs(&self) -> crate::validate::Outputs<'static> {
+        let inline_y = self.data.first().and_then(|d| match &d.y {
+            Some(MatrixSpec::Inline(rows)) if !rows.is_empty() => Some(width(rows)),
+            _ => None,
+        });
+        let (p, from) = match (inline_y, self.initial.y.first()) {
+            (Some(p), _) => (p, "data[0].y"),
+            (None, Some(row)) => (row.len(), "initial.y"),
+            (None, None) => (
+                self.players.first().map_or(0, |pl| pl.q.len()),
+                "players[0].q",
+            ),
+        };
+        crate::validate::Outputs { p, from }
+    }
+
     /// Validates into a [`Game`]. Data files named in `data` are read relative to `base_dir`.
     pub fn into_game(self, base_dir: &Path) -> Result<Game, GameError> {
-        let p = self.players.first().map(|pl| pl.q.len()).unwrap_or(0);
+        let outputs = self.outputs();
+        let p = outputs.p;
         let mut players = Vec::with_capacity(self.players.len());
         for (i, spec) in self.players.iter().enumerate() {
             players.push(player(i, spec, p)?);
         }
         // The players' rules first: `inputs` sizes every data matrix below, and an empty `u`
         // (no rows to check its width against) must not stand for a matrix of any width.
-        crate::validate::players(self.t_ini, &players)?;
+        crate::validate::players(self.t_ini, &players, outputs)?;
         let m: usize = players.iter().map(|pl| pl.inputs).sum();
         let exo = self.exogenous.as_ref();
         let mw = exo.map_or(0, |x| x.signals.len());

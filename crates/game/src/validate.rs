@@ -11,15 +11,27 @@ fn inv(field: impl Into<String>, message: impl Into<String>) -> GameError {
     GameError::invalid(field, message)
 }
 
+/// The number of outputs p, and the field it was read from (named when a size disagrees).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Outputs<'a> {
+    pub p: usize,
+    pub from: &'a str,
+}
+
 pub(crate) fn validate(g: &Game) -> Result<(), GameError> {
-    players(g.t_ini, &g.players)?;
-    let p = g.players[0].q.nrows();
-    let sizes: Vec<usize> = g.players.iter().map(|pl| pl.inputs).collect();
-    // Each m_i is the order of an R^{ii} held in memory (checked above): the sum cannot overflow.
-    let m: usize = sizes.iter().sum();
     if g.data.is_empty() {
         return Err(inv("data", "at least one offline trajectory is needed"));
     }
+    // The record says how many outputs there are; every weight is judged against it.
+    let outputs = Outputs {
+        p: g.data[0].y.ncols(),
+        from: "data[0].y",
+    };
+    players(g.t_ini, &g.players, outputs)?;
+    let p = outputs.p;
+    let sizes: Vec<usize> = g.players.iter().map(|pl| pl.inputs).collect();
+    // Each m_i is the order of an R^{ii} held in memory (checked above): the sum cannot overflow.
+    let m: usize = sizes.iter().sum();
     for (s, w) in g.data.iter().enumerate() {
         let f = |name: &str| format!("data[{s}].{name}");
         if w.u.ncols() != m {
@@ -35,7 +47,7 @@ pub(crate) fn validate(g: &Game) -> Result<(), GameError> {
             return Err(inv(
                 f("y"),
                 format!(
-                    "rows have {} entries, expected p = {p} (the size of Q)",
+                    "rows have {} entries, expected p = {p} (as data[0].y)",
                     w.y.ncols()
                 ),
             ));
@@ -110,7 +122,11 @@ pub(crate) fn validate(g: &Game) -> Result<(), GameError> {
 /// data. [`ProblemFile::into_game`](crate::problem::ProblemFile::into_game) checks them before it
 /// sizes any data matrix by m = Σ m_i: an `inputs` count is trusted only once R^{ii} of that
 /// order has been read, so an empty `u` cannot stand for a matrix of absurd width.
-pub(crate) fn players(t_ini: usize, players: &[Player]) -> Result<(), GameError> {
+pub(crate) fn players(
+    t_ini: usize,
+    players: &[Player],
+    outputs: Outputs<'_>,
+) -> Result<(), GameError> {
     if t_ini < 1 {
         return Err(inv("t_ini", "must be at least 1"));
     }
@@ -118,12 +134,9 @@ pub(crate) fn players(t_ini: usize, players: &[Player]) -> Result<(), GameError>
         return Err(inv("players", "at least one player is needed"));
     }
     let n_players = players.len();
-    let p = players[0].q.nrows();
+    let Outputs { p, from } = outputs;
     if p == 0 {
-        return Err(inv(
-            "players[0].q",
-            "is empty; Q^i is p × p with p ≥ 1 outputs",
-        ));
+        return Err(inv(from, "has no outputs; Q^i is p × p with p ≥ 1 outputs"));
     }
     let sizes: Vec<usize> = players.iter().map(|pl| pl.inputs).collect();
     for (i, pl) in players.iter().enumerate() {
@@ -131,7 +144,16 @@ pub(crate) fn players(t_ini: usize, players: &[Player]) -> Result<(), GameError>
         if pl.inputs == 0 {
             return Err(inv(f("inputs"), "must be at least 1"));
         }
-        square(&f("q"), pl.q.as_ref(), p)?;
+        if pl.q.nrows() != p || pl.q.ncols() != p {
+            return Err(inv(
+                f("q"),
+                format!(
+                    "is {}×{}, expected p × p = {p}×{p}: {from} has p = {p} outputs",
+                    pl.q.nrows(),
+                    pl.q.ncols()
+                ),
+            ));
+        }
         finite(&f("q"), pl.q.as_ref())?;
         // Q^i may be indefinite: what an equilibrium needs is that each player's stage problem
         // is strictly convex in their own input, which the solvers test stage by stage.

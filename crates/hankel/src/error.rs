@@ -68,7 +68,7 @@ pub enum HankelError {
         t_limit: usize,
     },
     /// A size beyond the memory budget.
-    #[error("{what}: {asked} elements asked, at most {allowed} allowed")]
+    #[error("{what}: {asked} elements asked, at most {allowed} allowed by the memory budget (--max-elements)")]
     Budget {
         /// What bounds the horizon.
         what: String,
@@ -78,7 +78,7 @@ pub enum HankelError {
         allowed: u128,
     },
     /// A pivot of the future-input block is too small: those inputs are not independent.
-    #[error("future inputs are not independent of the past at stage t = {stage}: pivot {pivot:.3e} ≤ threshold {threshold:.3e}")]
+    #[error("future inputs are not independent of the past at stage t = {stage}: pivot {pivot:.3e} ≤ threshold {threshold:.3e}; the recorded inputs are not persistently exciting, or u and y are swapped (a strictly proper system's outputs follow from the past)")]
     DependentInputs {
         /// The stage t (1-based).
         stage: usize,
