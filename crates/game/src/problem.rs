@@ -121,12 +121,18 @@ impl<'de> Deserialize<'de> for MatrixSpec {
     }
 }
 
-/// A column selection in a data file: a half-open 0-based range `[start, end]`, or header names.
+/// A column selection in a data file: a half-open 0-based range `[start, end]`, an explicit
+/// list of 0-based indices `{"indices": [0, 2, 5]}`, or header names `["u1", "u2"]`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum ColumnsSpec {
     /// Columns start..end (0-based, end excluded).
     Range([usize; 2]),
+    /// Columns by 0-based index, in the order given.
+    Indices {
+        /// The indices.
+        indices: Vec<usize>,
+    },
     /// Columns by header name.
     Names(Vec<String>),
 }

@@ -223,6 +223,19 @@ fn select(
             }
             (*start..*end).collect()
         }
+        ColumnsSpec::Indices { indices } => {
+            if let Some(&k) = indices.iter().find(|&&k| k >= width) {
+                return Err(whole_file(
+                    name,
+                    format!(
+                        "{key} names column {k}, past the last column: the file has {width} \
+                         columns (0-based 0..{})",
+                        width.saturating_sub(1)
+                    ),
+                ));
+            }
+            indices.clone()
+        }
         ColumnsSpec::Names(names) => {
             if names.is_empty() {
                 return Err(whole_file(name, format!("{key} lists no column names")));

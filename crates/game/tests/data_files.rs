@@ -280,6 +280,35 @@ fn overlapping_column_selections_share_columns() {
     assert_same_data(&game, 0);
 }
 
+#[test]
+fn an_explicit_index_list_selects_those_columns_in_that_order() {
+    let dir = TempDir::new("indices");
+    let w = values(6, 5, 3);
+    dir.write("w.csv", text(None, &w, ",", "\n"));
+    let pick = |ks: &[usize]| -> Vec<Vec<f64>> {
+        w.iter()
+            .map(|r| ks.iter().map(|&k| r[k]).collect())
+            .collect()
+    };
+    let data = [
+        inline(&pick(&[4, 0]), &pick(&[1, 3])),
+        r#"{"file": "w.csv", "u_columns": {"indices": [4, 0]}, "y_columns": {"indices": [1, 3]}}"#
+            .into(),
+    ];
+    let game = load(dir.path(), &problem(2, 2, &data)).expect("problem loads");
+    assert_same_data(&game, 0);
+
+    let past =
+        [r#"{"file": "w.csv", "u_columns": {"indices": [0, 5]}, "y_columns": [1, 3]}"#.into()];
+    let err = load(dir.path(), &problem(2, 2, &past))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("u_columns names column 5, past the last column: the file has 5 columns"),
+        "{err}"
+    );
+}
+
 /// NUMPY_VALUES of tests/fixtures/make_npy_fixtures.py, which wrote the numpy_*.npy fixtures.
 const NUMPY_VALUES: [[&str; 4]; 5] = [
     ["0.1", "-0.2", "0.30000000000000004", "-1e-300"],
