@@ -47,9 +47,17 @@ pub fn names_only_local_files(file: &ProblemFile) -> bool {
         Some(MatrixSpec::File(name)) => is_local(name),
         _ => true,
     };
-    file.data.iter().all(|d: &DataSpec| {
-        matrix_ok(&d.u) && matrix_ok(&d.y) && d.file.as_deref().is_none_or(is_local)
-    })
+    let initial = &file.initial;
+    let initial_ok = [Some(&initial.u), Some(&initial.y), initial.w.as_ref()]
+        .into_iter()
+        .all(|m| matrix_ok(&m.cloned()));
+    initial_ok
+        && file.data.iter().all(|d: &DataSpec| {
+            matrix_ok(&d.u)
+                && matrix_ok(&d.y)
+                && matrix_ok(&d.w)
+                && d.file.as_deref().is_none_or(is_local)
+        })
 }
 
 /// Small data files the problem-file target can name: `a.csv`, `b.tsv`, `c.txt`, `d.npy`

@@ -249,7 +249,11 @@ pub fn simulate(mut file: ProblemFile, opts: &SimulateOptions) -> Result<Problem
         None => Col::zeros(n),
     };
     let u_ini = if opts.keep_initial_inputs {
-        let u = &file.initial.u;
+        let MatrixSpec::Inline(u) = &file.initial.u else {
+            return Err(Error::input(
+                "initial.u: --keep-initial-inputs needs the initial inputs inline, not in a file",
+            ));
+        };
         if u.len() != t_ini || u.iter().any(|r| r.len() != m) {
             return Err(Error::input(format!(
                 "initial.u: --keep-initial-inputs needs {t_ini} rows of {m} entries"
@@ -262,8 +266,8 @@ pub fn simulate(mut file: ProblemFile, opts: &SimulateOptions) -> Result<Problem
     let (y_ini, x1) = disturbed(&u_ini, x0.as_ref(), 3, 0);
     let y_ini = measured(y_ini, 4, 0);
     file.initial = WindowSpec {
-        u: mat_to_rows(u_ini.as_ref()),
-        y: mat_to_rows(y_ini.as_ref()),
+        u: MatrixSpec::Inline(mat_to_rows(u_ini.as_ref())),
+        y: MatrixSpec::Inline(mat_to_rows(y_ini.as_ref())),
         w: None,
     };
     let mut spec = spec;

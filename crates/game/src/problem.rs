@@ -164,17 +164,18 @@ pub struct DataSpec {
     pub w_columns: Option<ColumnsSpec>,
 }
 
-/// The initial window u_ini, y_ini: T_ini rows each, oldest first.
+/// The initial window u_ini, y_ini: T_ini rows each, oldest first; inline, or files named
+/// relative to the problem file as in `data`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindowSpec {
     /// u_{−T_ini+1} … u_0, one row each.
-    pub u: Rows,
+    pub u: MatrixSpec,
     /// y_{−T_ini+1} … y_0, one row each.
-    pub y: Rows,
+    pub y: MatrixSpec,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     /// w_{−T_ini+1} … w_0, one row each (with exogenous signals).
-    pub w: Option<Rows>,
+    pub w: Option<MatrixSpec>,
 }
 
 /// The known system and x_1.
@@ -270,7 +271,11 @@ impl ProblemFile {
             Some(MatrixSpec::Inline(rows)) if !rows.is_empty() => Some(width(rows)),
             _ => None,
         });
-        let (p, from) = match (inline_y, self.initial.y.first()) {
+        let initial_y = match &self.initial.y {
+            MatrixSpec::Inline(rows) => rows.first(),
+            MatrixSpec::File(_) => None,
+        };
+        let (p, from) = match (inline_y, initial_y) {
             (Some(p), _) => (p, "data[0].y"),
             (None, Some(row)) => (row.len(), "initial.y"),
             (None, None) => (
@@ -303,13 +308,13 @@ impl ProblemFile {
             records.push(w);
         }
         let initial = InitialWindow {
-            u: matrix("initial.u", &self.initial.u, m)?,
-            y: matrix("initial.y", &self.initial.y, p)?,
+            u: matrix_source("initial.u", &self.initial.u, base_dir, m)?,
+            y: matrix_source("initial.y", &self.initial.y, base_dir, p)?,
         };
         let w_ini = match (&self.initial.w, mw) {
             (None, 0) => faer::Mat::zeros(initial.u.nrows(), 0),
             (Some(_), 0) => return Err(undeclared("initial.w")),
-            (Some(w), _) => matrix("initial.w", w, mw)?,
+            (Some(w), _) => matrix_source("initial.w", w, base_dir, mw)?,
             (None, _) => return Err(missing_record("initial.w", exo)),
         };
         let system = self.system.as_ref().map(system).transpose()?;
@@ -366,8 +371,8 @@ impl ProblemFile {
                 })
                 .collect(),
             initial: WindowSpec {
-                u: rows(game.initial.u.as_ref()),
-                y: rows(game.initial.y.as_ref()),
+                u: MatrixSpec::Inline(rows(game.initial.u.as_ref())),
+                y: MatrixSpec::Inline(rows(game.initial.y.as_ref())),
                 w: None,
             },
             system: game.system.as_ref().map(|sys| SystemSpec {
@@ -395,7 +400,7 @@ impl ProblemFile {
             for (spec, w) in self.data.iter_mut().zip(&x.records) {
                 spec.w = Some(MatrixSpec::Inline(rows(w.as_ref())));
             }
-            self.initial.w = Some(rows(x.initial.as_ref()));
+            self.initial.w = Some(MatrixSpec::Inline(rows(x.initial.as_ref())));
         }
         let future = match &x.future {
             Future::Constant(w) => {

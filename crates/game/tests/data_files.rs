@@ -309,6 +309,43 @@ fn an_explicit_index_list_selects_those_columns_in_that_order() {
     );
 }
 
+#[test]
+fn the_initial_window_may_name_files_like_the_data() {
+    let dir = TempDir::new("initial_files");
+    let w = values(6, 4, 5);
+    dir.write("w.csv", text(None, &w, ",", "\n"));
+    let u_ini = vec![vec![0.25, -1.5]];
+    let y_ini = vec![vec![3.0, 0.125]];
+    dir.write("u_ini.csv", text(None, &u_ini, ",", "\n"));
+    dir.write("y_ini.npy", npy_f64(&y_ini, true));
+    let data = [r#"{"file": "w.csv", "u_columns": [0, 2], "y_columns": [2, 4]}"#.into()];
+    let inline = problem(2, 2, &data)
+        .replace(
+            r#""u": [[0.0, 0.0]]"#,
+            &format!(r#""u": {}"#, json_rows(&u_ini)),
+        )
+        .replace(
+            r#""y": [[0.0, 0.0]]}"#,
+            &format!(r#""y": {}}}"#, json_rows(&y_ini)),
+        );
+    let files = problem(2, 2, &data)
+        .replace(r#""u": [[0.0, 0.0]]"#, r#""u": "u_ini.csv""#)
+        .replace(r#""y": [[0.0, 0.0]]}"#, r#""y": "y_ini.npy"}"#);
+    assert!(
+        files.contains("u_ini.csv") && files.contains("y_ini.npy"),
+        "{files}"
+    );
+    let a = load(dir.path(), &inline).expect("inline window");
+    let b = load(dir.path(), &files).expect("window from files");
+    assert_bits("initial.u", b.initial.u.as_ref(), &u_ini);
+    assert_bits("initial.y", b.initial.y.as_ref(), &y_ini);
+    assert_eq!(a.initial.u, b.initial.u);
+
+    let missing = problem(2, 2, &data).replace(r#""u": [[0.0, 0.0]]"#, r#""u": "none.csv""#);
+    let err = load(dir.path(), &missing).unwrap_err().to_string();
+    assert!(err.contains("none.csv"), "{err}");
+}
+
 /// NUMPY_VALUES of tests/fixtures/make_npy_fixtures.py, which wrote the numpy_*.npy fixtures.
 const NUMPY_VALUES: [[&str; 4]; 5] = [
     ["0.1", "-0.2", "0.30000000000000004", "-1e-300"],
