@@ -11,6 +11,7 @@ use crate::error::{CliError, ErrorFormat};
 use crate::output::{emit, Format};
 
 pub mod check;
+pub mod init;
 pub mod known;
 pub mod play;
 pub mod plots;
@@ -75,6 +76,9 @@ impl Cli {
 #[derive(Subcommand, Debug)]
 /// The subcommands.
 pub enum Command {
+    /// A problem file from a recorded u and y: the data referenced, T_ini from the lag, the last
+    /// T_ini samples as the initial window, placeholder costs to replace.
+    Init(init::InitArgs),
     /// Rank diagnostics of the data (order, lag, t_limit) and the consistency of the initial data.
     Check(check::CheckArgs),
     /// Generate offline data and matched initial data from the file's known system.
@@ -107,7 +111,7 @@ impl Command {
             Command::Sweep(a) => Some((&a.file, &a.out)),
             Command::Play(a) => Some((&a.file, &a.out)),
             Command::Verify(a) => Some((&a.file, &a.out)),
-            Command::Report(_) | Command::Show(_) => None,
+            Command::Init(_) | Command::Report(_) | Command::Show(_) => None,
         }
     }
 }
@@ -121,6 +125,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         }
     }
     match cli.command {
+        Command::Init(a) => init::run(a, cli.quiet),
         Command::Check(a) => check::run(a, cli.quiet),
         Command::Simulate(a) => simulate::run(a),
         Command::Solve(a) => solve::run(a),

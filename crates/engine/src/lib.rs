@@ -28,6 +28,7 @@ mod check;
 mod error;
 mod evaluate;
 pub mod finite;
+mod init;
 mod known;
 mod options;
 mod play;
@@ -44,6 +45,7 @@ pub use bootstrap::{
 pub use check::{check, CheckDoc, CheckOptions, ProbeDoc};
 pub use error::{Error, ErrorKind};
 pub use evaluate::{true_system, TrueHorizon, TrueSystemDoc};
+pub use init::{init, parse_t_ini, InitDoc, InitOptions, TIni, PLACEHOLDER};
 pub use known::{known, KnownDoc, KnownOptions};
 pub use options::{non_negative, positive, DataOptions, DEFAULT_INITIAL_TOL, DEFAULT_MAX_ELEMENTS};
 pub use play::{play, PlayOptions};

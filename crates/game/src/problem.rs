@@ -60,6 +60,9 @@ pub struct PlayerSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     /// Label in reports (default `player i`).
     pub name: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Free text for the file's reader (e.g. `ddgame init`'s placeholder note); not read.
+    pub comment: Option<String>,
     /// m_i.
     pub inputs: usize,
     /// Q^i (p × p).
@@ -339,6 +342,7 @@ impl ProblemFile {
                 .iter()
                 .map(|pl| PlayerSpec {
                     name: Some(pl.name.clone()),
+                    comment: None,
                     inputs: pl.inputs,
                     // Back in the player's own convention (a maximizer's weights negated).
                     q: rows((&pl.q * faer::Scale(pl.objective.sign())).as_ref()),

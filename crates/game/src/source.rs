@@ -79,6 +79,15 @@ pub fn read_npy(path: &Path, name: &str) -> Result<Mat<f64>, GameError> {
     read_npy_array(path, name).map(|a| a.mat)
 }
 
+/// Reads the file `name` (at `path`) whole, in the format of its extension (a 1-D `.npy` array
+/// as one column), whatever its number of columns.
+pub fn read_data_file(path: &Path, name: &str) -> Result<Mat<f64>, GameError> {
+    Ok(match DataFile::from_path(path, name)? {
+        DataFile::Csv => read_text(path, name)?.mat,
+        DataFile::Npy => read_npy_array(path, name)?.mat,
+    })
+}
+
 /// Reads the file `name` (at `path`) as a matrix of `ncols` columns, in the format of its extension.
 pub(crate) fn read_matrix(path: &Path, name: &str, ncols: usize) -> Result<Mat<f64>, GameError> {
     let mat = match DataFile::from_path(path, name)? {
