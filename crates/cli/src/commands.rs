@@ -144,12 +144,28 @@ pub struct OutputArgs {
     /// Write the result to this file instead of stdout.
     #[arg(long, short)]
     pub output: Option<PathBuf>,
-    /// Result format: json (default) or bincode (needs --output).
+    /// Result format: json (default), bincode (needs --output), or csv (the gains and costs of
+    /// solve and sweep as a table).
     #[arg(long, value_enum)]
     pub format: Option<Format>,
 }
 
 impl OutputArgs {
+    /// Writes `value`, or with `--format csv` the table `table` makes of it.
+    pub fn emit_tabular<T: Serialize>(
+        &self,
+        kind: &str,
+        value: &T,
+        table: impl FnOnce() -> crate::table::Table,
+    ) -> Result<(), CliError> {
+        match self.format {
+            Some(Format::Csv) => {
+                crate::output::write_out(&table().to_csv()?, self.output.as_deref())
+            }
+            _ => self.emit(kind, value),
+        }
+    }
+
     /// Writes `value` where and how these arguments say.
     pub fn emit<T: Serialize>(&self, kind: &str, value: &T) -> Result<(), CliError> {
         emit(

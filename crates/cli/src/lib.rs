@@ -19,3 +19,4 @@
 pub mod commands;
 pub mod error;
 pub mod output;
+pub mod table;

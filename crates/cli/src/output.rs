@@ -15,6 +15,8 @@ pub enum Format {
     Json,
     /// Binary, decoded with a size limit (`ddgame show` prints it).
     Bincode,
+    /// A CSV table of the gains and costs (`solve` and `sweep` only).
+    Csv,
 }
 
 /// Largest bincode result decoded, in bytes of decoded data: no length prefix, however corrupt,
@@ -122,12 +124,23 @@ pub fn emit<T: Serialize>(
             }
             to_bincode(kind, value)?
         }
+        Format::Csv => {
+            return Err(CliError::input(format!(
+                "--format csv: a {kind} result has no table form; csv is for the gains and costs \
+                 of solve and sweep (use json or bincode)"
+            )))
+        }
     };
+    write_out(&bytes, path)
+}
+
+/// Writes finished bytes to `path` (atomically) or to stdout.
+pub fn write_out(bytes: &[u8], path: Option<&Path>) -> Result<(), CliError> {
     match path {
-        Some(p) => write_file("--output", p, &bytes),
+        Some(p) => write_file("--output", p, bytes),
         None => {
             let mut out = std::io::stdout().lock();
-            out.write_all(&bytes)
+            out.write_all(bytes)
                 .and_then(|_| out.flush())
                 .map_err(|e| CliError::input(format!("stdout: {e}")))
         }

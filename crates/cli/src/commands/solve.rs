@@ -24,5 +24,7 @@ pub struct SolveArgs {
 /// Runs `solve`.
 pub fn run(a: SolveArgs) -> Result<(), CliError> {
     let game = load(&a.file)?;
-    a.out.emit("solve", &solve(&game, &a.opts)?)
+    let doc = solve(&game, &a.opts)?;
+    a.out
+        .emit_tabular("solve", &doc, || crate::table::solve_table(&game, &doc))
 }

@@ -74,5 +74,6 @@ pub fn run(a: SweepArgs, quiet: bool) -> Result<(), CliError> {
     if let Some(dir) = &a.plot {
         super::plots::sweep_figures(dir, &game, &doc, &a.figure)?;
     }
-    a.out.emit("sweep", &doc)
+    a.out
+        .emit_tabular("sweep", &doc, || crate::table::sweep_table(&game, &doc))
 }
