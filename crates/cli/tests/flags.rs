@@ -287,3 +287,40 @@ fn the_memory_budget_error_names_its_flag() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--max-elements"), "{err}");
 }
+
+#[test]
+fn a_t_limit_the_probe_budget_capped_does_not_cap_the_report() {
+    // 30 000 samples: the search for t_limit stops at the 2e9-flop probe budget near L = 30, so
+    // t_limit is a lower bound, and the sweep itself judges T = 40.
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("flags_capped_search");
+    std::fs::create_dir_all(&dir).unwrap();
+    let long = dir.join("long.json");
+    let (code, _, err) = run(&[
+        "simulate",
+        paper().to_str().unwrap(),
+        "--lengths",
+        "30000",
+        "-o",
+        long.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let out_dir = dir.join("out");
+    let (code, out, err) = run(&[
+        "report",
+        long.to_str().unwrap(),
+        "--t-max",
+        "40",
+        "--out-dir",
+        out_dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("report.json")).unwrap())
+            .unwrap();
+    assert_eq!(report["check"]["t_limit_capped"], true);
+    let t_limit = report["check"]["t_limit"].as_u64().unwrap();
+    assert!(t_limit < 40, "t_limit {t_limit}");
+    assert_eq!(report["sweep"]["horizons"].as_array().unwrap().len(), 40);
+    assert!(out.contains(&format!("t_limit ≥ {t_limit}")), "{out}");
+    assert!(!out.contains("note:"), "{out}");
+}

@@ -61,10 +61,11 @@ pub fn report(
             ..Default::default()
         },
     )?;
-    // The main job answers what the data support rather than fail on a horizon too long.
+    // The main job answers what the data support rather than fail on a horizon too long. A
+    // t_limit the probe budget capped is only a lower bound: the sweep then judges for itself.
     let mut notes = Vec::new();
     let t_limit = check_doc.t_limit;
-    let t_max = if opts.t_max > t_limit && t_limit > 0 {
+    let t_max = if opts.t_max > t_limit && t_limit > 0 && !check_doc.t_limit_capped {
         notes.push(format!(
             "--t-max {} capped at t_limit = {t_limit}, the longest horizon the data support",
             opts.t_max

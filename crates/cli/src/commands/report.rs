@@ -104,9 +104,11 @@ fn summary(game: &ddgame_game::Game, doc: &ReportDoc, written: &[PathBuf]) -> St
     let (c, s) = (&doc.check, &doc.sweep);
     let mut out = String::new();
     out.push_str(&format!(
-        "data: order n = {}, lag = {}, t_limit = {} (T_ini = {}); initial data {} (residual {:.1e})\n",
+        "data: order n = {}, lag = {}, t_limit {} {} (T_ini = {}); initial data {} (residual {:.1e})\n",
         c.order,
         c.lag,
+        // A capped search found a lower bound (limit_reason says where it stopped).
+        if c.t_limit_capped { "≥" } else { "=" },
         c.t_limit,
         c.t_ini,
         if c.initial_consistent { "consistent" } else { "INCONSISTENT" },
