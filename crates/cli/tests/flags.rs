@@ -324,3 +324,34 @@ fn a_t_limit_the_probe_budget_capped_does_not_cap_the_report() {
     assert!(out.contains(&format!("t_limit ≥ {t_limit}")), "{out}");
     assert!(!out.contains("note:"), "{out}");
 }
+
+#[test]
+fn a_noisy_record_keeps_to_the_memory_budget_too() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("flags_noisy_budget");
+    std::fs::create_dir_all(&dir).unwrap();
+    let noisy = dir.join("noisy.json");
+    let (code, _, err) = run(&[
+        "simulate",
+        paper().to_str().unwrap(),
+        "--lengths",
+        "2000",
+        "--output-noise",
+        "0.01",
+        "-o",
+        noisy.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let file = noisy.to_str().unwrap();
+    for args in [
+        vec!["check", file],
+        vec!["sweep", file, "--t-max", "5"],
+        vec!["solve", file, "--horizon", "3", "--estimator", "iv"],
+    ] {
+        let (code, _, err) = run(&[&args[..], &["--max-elements", "1000"]].concat());
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(
+            err.contains("at most 1000 allowed") && err.contains("--max-elements"),
+            "{err}"
+        );
+    }
+}

@@ -102,7 +102,7 @@ pub fn check(game: &Game, opts: &CheckOptions) -> Result<(CheckDoc, RankReport),
             "data: at least one offline trajectory is needed",
         ));
     }
-    let noise = noise_report(&game.data)?;
+    let noise = noise_report(&game.data, rank_opts.max_elements)?;
     let report = if noise.exact || rank_opts.tol != ddgame_hankel::Tolerance::Default {
         RankReport::analyze(&game.data, game.t_ini, &rank_opts)?
     } else {

@@ -74,6 +74,19 @@ pub fn hankel_transposed(data: &[Trajectory], depth: usize, layout: RowLayout) -
     xt
 }
 
+/// [`hankel_transposed`], refused before anything is allocated when it would hold more than
+/// `max_elements` entries (the budget `RankOptions::max_elements`, `--max-elements`).
+pub(crate) fn hankel_transposed_within(
+    data: &[Trajectory],
+    depth: usize,
+    layout: RowLayout,
+    max_elements: usize,
+) -> Result<Mat<f64>, crate::HankelError> {
+    let (c, n) = hankel_shape(data, depth, layout);
+    crate::rank::admit(max_elements, &format!("data matrix at L = {depth}"), c, n)?;
+    Ok(hankel_transposed(data, depth, layout))
+}
+
 /// Rows and columns of H_Lᵀ: (columns of H_L, its rows in `layout`).
 fn hankel_shape(data: &[Trajectory], depth: usize, layout: RowLayout) -> (usize, usize) {
     let (m, p) = (data[0].u.ncols(), data[0].y.ncols());

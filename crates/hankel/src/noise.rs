@@ -34,7 +34,7 @@ use ddgame_game::Trajectory;
 use faer::{Mat, MatRef};
 use serde::{Deserialize, Serialize};
 
-use crate::data::{columns, hankel_transposed, RowLayout};
+use crate::data::{columns, hankel_transposed_within, RowLayout};
 use crate::predict::qr_r;
 use crate::HankelError;
 
@@ -93,11 +93,13 @@ pub struct OrderEvidence {
 
 /// The noise report of `data` (see the module docs). Errors only when the data are too short
 /// for even the shallowest Hankel matrix.
-pub fn noise_report(data: &[Trajectory]) -> Result<NoiseReport, HankelError> {
+///
+/// Every Hankel matrix it factors is refused beyond `max_elements` entries.
+pub fn noise_report(data: &[Trajectory], max_elements: usize) -> Result<NoiseReport, HankelError> {
     let (m, p) = dims(data)?;
     let rms = output_rms(data, p);
     let depth = fitting_depth(data, NOISE_DEPTH, m + p).ok_or_else(|| too_short(data, m + p))?;
-    let first = sigma_fit(data, depth, (m, p), p * depth - p * depth / 2)?;
+    let first = sigma_fit(data, depth, (m, p), p * depth - p * depth / 2, max_elements)?;
     let exact = first
         .iter()
         .zip(&rms)
@@ -115,13 +117,13 @@ pub fn noise_report(data: &[Trajectory]) -> Result<NoiseReport, HankelError> {
     let mut past = fitting_depth(data, 2 * ORDER_DEPTH, m + p)
         .map(|l| (l / 2).max(1))
         .unwrap_or(1);
-    let mut order = order_from_past(data, past, (m, p))?;
+    let mut order = order_from_past(data, past, (m, p), max_elements)?;
     // An order near sp/2 may be capped by the length: look longer while the data allow it.
     while 2 * order.order >= p * past {
         match fitting_depth(data, 4 * past, m + p).map(|l| l / 2) {
             Some(longer) if longer > past => {
                 past = longer;
-                order = order_from_past(data, past, (m, p))?;
+                order = order_from_past(data, past, (m, p), max_elements)?;
             }
             _ => break,
         }
@@ -130,7 +132,13 @@ pub fn noise_report(data: &[Trajectory]) -> Result<NoiseReport, HankelError> {
     let mut sigma_depth = depth.max((2 * order.order).div_ceil(p) + 1);
     sigma_depth = fitting_depth(data, sigma_depth, m + p).unwrap_or(depth);
     let sigma = if p * sigma_depth > order.order {
-        sigma_fit(data, sigma_depth, (m, p), p * sigma_depth - order.order)?
+        sigma_fit(
+            data,
+            sigma_depth,
+            (m, p),
+            p * sigma_depth - order.order,
+            max_elements,
+        )?
     } else {
         first
     };
@@ -187,12 +195,13 @@ pub fn noisy_rank(
     data: &[Trajectory],
     depth: usize,
     noise: &NoiseReport,
+    max_elements: usize,
 ) -> Result<NoisyRank, HankelError> {
     let (m, p) = dims(data)?;
     let sigma = noise.sigma_floored();
     let smax = sigma.iter().copied().fold(0.0, f64::max);
     let scale: Vec<f64> = sigma.iter().map(|s| smax / s).collect();
-    let block = projected_outputs(data, depth, (m, p), &scale)?;
+    let block = projected_outputs(data, depth, (m, p), &scale, max_elements)?;
     let cp = block.columns.saturating_sub(m * depth) as f64;
     let threshold = EDGE_MARGIN * smax * (cp.sqrt() + ((p * depth) as f64).sqrt());
     let kept = block
@@ -253,8 +262,14 @@ fn lower_factor(
     depth: usize,
     (m, p): (usize, usize),
     scale: &[f64],
-) -> (Mat<f64>, usize) {
-    let mut ht = hankel_transposed(data, depth, RowLayout::PastFuture { t_ini: depth });
+    max_elements: usize,
+) -> Result<(Mat<f64>, usize), HankelError> {
+    let mut ht = hankel_transposed_within(
+        data,
+        depth,
+        RowLayout::PastFuture { t_ini: depth },
+        max_elements,
+    )?;
     for l in 0..depth {
         for (j, &s) in scale.iter().enumerate() {
             if s != 1.0 {
@@ -275,7 +290,7 @@ fn lower_factor(
             0.0
         }
     });
-    (z, c)
+    Ok((z, c))
 }
 
 /// σ̂_j from the `k` trailing singular directions of col(U_L, Y_L) (step 1 of the module docs).
@@ -284,8 +299,9 @@ fn sigma_fit(
     depth: usize,
     (m, p): (usize, usize),
     k: usize,
+    max_elements: usize,
 ) -> Result<Vec<f64>, HankelError> {
-    let (z, c) = lower_factor(data, depth, (m, p), &vec![1.0; p]);
+    let (z, c) = lower_factor(data, depth, (m, p), &vec![1.0; p], max_elements)?;
     let rows = z.nrows();
     let k = k.min(rows);
     let r = rows - k;
@@ -348,11 +364,12 @@ fn projected_outputs(
     depth: usize,
     (m, p): (usize, usize),
     scale: &[f64],
+    max_elements: usize,
 ) -> Result<ProjectedOutputs, HankelError> {
     if columns(data, depth) == 0 {
         return Err(too_short(data, m + p));
     }
-    let (z, c) = lower_factor(data, depth, (m, p), scale);
+    let (z, c) = lower_factor(data, depth, (m, p), scale, max_elements)?;
     let mu = m * depth;
     let inputs = z.get(..mu, ..mu);
     let input_sv = ddgame_pinv::singular_values(inputs)?;
@@ -379,9 +396,10 @@ fn order_edge(
     depth: usize,
     (m, p): (usize, usize),
     sigma: &[f64],
+    max_elements: usize,
 ) -> Result<OrderEvidence, HankelError> {
     let scale: Vec<f64> = sigma.iter().map(|s| 1.0 / s).collect();
-    let block = projected_outputs(data, depth, (m, p), &scale)?;
+    let block = projected_outputs(data, depth, (m, p), &scale, max_elements)?;
     let cp = block.columns.saturating_sub(m * depth).max(1);
     let gamma = (p * depth) as f64 / cp as f64;
     let edge = (cp as f64).sqrt() * (1.0 + gamma.sqrt());
@@ -430,9 +448,15 @@ fn order_from_past(
     data: &[Trajectory],
     past: usize,
     (m, p): (usize, usize),
+    max_elements: usize,
 ) -> Result<OrderEvidence, HankelError> {
     let depth = 2 * past;
-    let mut ht = hankel_transposed(data, depth, RowLayout::FutureInputsFirst { past });
+    let mut ht = hankel_transposed_within(
+        data,
+        depth,
+        RowLayout::FutureInputsFirst { past },
+        max_elements,
+    )?;
     let c = ht.nrows();
     let r = qr_r(ht.as_mut(), faer::Par::Seq);
     let z = r.transpose();
@@ -474,6 +498,7 @@ pub fn noisy_lag(
     noise: &NoiseReport,
     order: usize,
     max_depth: usize,
+    max_elements: usize,
 ) -> Result<Option<usize>, HankelError> {
     let (m, p) = dims(data)?;
     let sigma = noise.sigma_floored();
@@ -481,7 +506,7 @@ pub fn noisy_lag(
         if columns(data, depth) < 2 * (m + p) * depth {
             return Ok(None);
         }
-        if order_edge(data, depth, (m, p), &sigma)?.order >= order {
+        if order_edge(data, depth, (m, p), &sigma, max_elements)?.order >= order {
             return Ok(Some(depth));
         }
     }

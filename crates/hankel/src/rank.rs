@@ -57,16 +57,26 @@ impl Default for RankOptions {
 impl RankOptions {
     /// Refuses a data matrix larger than the budget before it is allocated.
     pub(crate) fn admit(&self, what: &str, rows: usize, cols: usize) -> Result<(), HankelError> {
-        let asked = rows as u128 * cols as u128;
-        if asked > self.max_elements as u128 {
-            return Err(HankelError::Budget {
-                what: what.into(),
-                asked,
-                allowed: self.max_elements as u128,
-            });
-        }
-        Ok(())
+        admit(self.max_elements, what, rows, cols)
     }
+}
+
+/// Refuses a `rows` × `cols` matrix (`what`) beyond `max_elements` entries.
+pub(crate) fn admit(
+    max_elements: usize,
+    what: &str,
+    rows: usize,
+    cols: usize,
+) -> Result<(), HankelError> {
+    let asked = rows as u128 * cols as u128;
+    if asked > max_elements as u128 {
+        return Err(HankelError::Budget {
+            what: what.into(),
+            asked,
+            allowed: max_elements as u128,
+        });
+    }
+    Ok(())
 }
 
 /// The rank of H_L at one depth, with the singular values that decided it.
@@ -255,15 +265,14 @@ impl RankReport {
             .as_ref()
             .ok_or_else(|| HankelError::Argument("exact data have no noise edge".into()))?;
         let n = ev.order;
-        let lag = crate::noisy_lag(data, noise, n, ev.depth.max(t_ini))?.ok_or_else(|| {
-            HankelError::OrderUndetermined {
+        let lag = crate::noisy_lag(data, noise, n, ev.depth.max(t_ini), opts.max_elements)?
+            .ok_or_else(|| HankelError::OrderUndetermined {
                 depth: ev.depth,
                 detail: format!(
                     "the noise edge finds order {n} at L = {} but no shallower depth reaches it",
                     ev.depth
                 ),
-            }
-        })?;
+            })?;
         let mut report = t_limit_search(data, t_ini, (n, lag), opts, Vec::new(), |depth| {
             noisy_probe(data, depth, opts, noise)
         })?;
@@ -285,7 +294,7 @@ fn noisy_probe(
     let rows = (m + p) * depth;
     let cols = columns(data, depth);
     opts.admit(&format!("rank probe at L = {depth}"), rows, cols)?;
-    let nr = crate::noisy_rank(data, depth, noise)?;
+    let nr = crate::noisy_rank(data, depth, noise, opts.max_elements)?;
     let mut info = rank_of_singular_values(
         &nr.singular_values,
         p * depth,

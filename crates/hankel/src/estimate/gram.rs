@@ -21,7 +21,7 @@
 use ddgame_game::Trajectory;
 use faer::{Mat, MatRef, Par, Side};
 
-use crate::data::{columns, hankel_transposed, RowLayout};
+use crate::data::{columns, hankel_transposed_within, RowLayout};
 use crate::predict::qr_r;
 use crate::HankelError;
 
@@ -35,10 +35,11 @@ pub fn bcls(
     t_max: usize,
     order: usize,
     sigma: &[f64],
+    max_elements: usize,
 ) -> Result<Vec<Mat<f64>>, HankelError> {
     let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
     let depth = t_ini + t_max;
-    let (z, c) = lower_factor(data, depth, RowLayout::PastFuture { t_ini })?;
+    let (z, c) = lower_factor(data, depth, RowLayout::PastFuture { t_ini }, max_elements)?;
     let d0 = t_ini * (m + p);
     let fut_y = d0 + t_max * m;
     (1..=t_max)
@@ -65,10 +66,16 @@ pub fn iv(
     t_ini: usize,
     t_max: usize,
     order: usize,
+    max_elements: usize,
 ) -> Result<Vec<Mat<f64>>, HankelError> {
     let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
     let depth = IV_BLOCKS + t_ini + t_max;
-    let (z, _) = lower_factor(data, depth, RowLayout::Instruments { skip: IV_BLOCKS })?;
+    let (z, _) = lower_factor(
+        data,
+        depth,
+        RowLayout::Instruments { skip: IV_BLOCKS },
+        max_elements,
+    )?;
     let (up, uf) = (IV_BLOCKS * m, (IV_BLOCKS + t_ini) * m);
     let yp = depth * m;
     (1..=t_max)
@@ -94,9 +101,10 @@ fn lower_factor(
     data: &[Trajectory],
     depth: usize,
     layout: RowLayout,
+    max_elements: usize,
 ) -> Result<(Mat<f64>, usize), HankelError> {
     let c = columns(data, depth);
-    let mut xt = hankel_transposed(data, depth, layout);
+    let mut xt = hankel_transposed_within(data, depth, layout, max_elements)?;
     let rows = xt.ncols();
     if c < rows {
         return Err(HankelError::NotEnoughData {

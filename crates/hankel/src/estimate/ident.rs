@@ -21,7 +21,7 @@
 use ddgame_game::Trajectory;
 use faer::{Col, Mat, MatRef, Par};
 
-use crate::data::{columns, hankel_transposed, RowLayout};
+use crate::data::{columns, hankel_transposed_within, RowLayout};
 use crate::estimate::model::Model;
 use crate::predict::qr_r;
 use crate::HankelError;
@@ -33,8 +33,13 @@ pub const MOESP_PAST: usize = 10;
 const CHUNK_ROWS: usize = 512;
 
 /// A model of order `order` from `data` (see the module docs). `past`: s, at least 10 and at
-/// least ⌈(order + 1)/p⌉ + 1 so that O_s has more rows than columns.
-pub fn identify(data: &[Trajectory], order: usize) -> Result<Model, HankelError> {
+/// least ⌈(order + 1)/p⌉ + 1 so that O_s has more rows than columns. Its data matrix is refused
+/// beyond `max_elements` entries.
+pub fn identify(
+    data: &[Trajectory],
+    order: usize,
+    max_elements: usize,
+) -> Result<Model, HankelError> {
     let (m, p) = (data[0].u.ncols(), data[0].y.ncols());
     let past = MOESP_PAST.max((order + 1).div_ceil(p) + 1);
     let depth = 2 * past;
@@ -48,16 +53,26 @@ pub fn identify(data: &[Trajectory], order: usize) -> Result<Model, HankelError>
             2 * width + depth - 1
         )));
     }
-    let (a, cm) = moesp(data, order, past, (m, p))?;
+    let (a, cm) = moesp(data, order, past, (m, p), max_elements)?;
     let (b, d) = input_matrices(data, a.as_ref(), cm.as_ref())?;
     Ok(Model { a, b, c: cm, d })
 }
 
 /// PO-MOESP's L₃₂: the future outputs' part explained by the past once the future inputs are
 /// removed (sp × s(m + p)).
-fn l32(data: &[Trajectory], past: usize, (m, p): (usize, usize)) -> Result<Mat<f64>, HankelError> {
+fn l32(
+    data: &[Trajectory],
+    past: usize,
+    (m, p): (usize, usize),
+    max_elements: usize,
+) -> Result<Mat<f64>, HankelError> {
     let depth = 2 * past;
-    let mut ht = hankel_transposed(data, depth, RowLayout::FutureInputsFirst { past });
+    let mut ht = hankel_transposed_within(
+        data,
+        depth,
+        RowLayout::FutureInputsFirst { past },
+        max_elements,
+    )?;
     let rows = ht.ncols();
     let par = if ht.nrows() * rows * rows > 50_000_000 {
         faer::get_global_parallelism()
@@ -77,9 +92,10 @@ fn moesp(
     order: usize,
     past: usize,
     (m, p): (usize, usize),
+    max_elements: usize,
 ) -> Result<(Mat<f64>, Mat<f64>), HankelError> {
     let sp = past * p;
-    let svd = l32(data, past, (m, p))?
+    let svd = l32(data, past, (m, p), max_elements)?
         .thin_svd()
         .map_err(|_| ddgame_pinv::PinvError::NoConvergence)?;
     if order > svd.S().dim() {

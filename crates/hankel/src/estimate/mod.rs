@@ -24,7 +24,7 @@ use ddgame_game::Trajectory;
 use faer::Mat;
 use serde::{Deserialize, Serialize};
 
-use crate::data::{columns, hankel_transposed, RowLayout};
+use crate::data::{columns, hankel_transposed_within, RowLayout};
 use crate::noise::{noise_report, noisy_lag, noisy_rank, NoiseReport};
 use crate::predict::{forced_rank, qr_r, PredictorInfo, Predictors};
 use crate::rank::{OrderLag, RankOptions};
@@ -143,7 +143,7 @@ pub fn estimate(
             "the horizon must be at least 1".into(),
         ));
     }
-    let noise = noise_report(data)?;
+    let noise = noise_report(data, opts.rank.max_elements)?;
     let decided_by_tolerance = noise.exact || opts.rank.tol != Tolerance::Default;
     if decided_by_tolerance {
         return exact_estimate(data, t_ini, t_max, opts, noise);
@@ -198,7 +198,7 @@ fn noisy_estimate(
     let mut warnings = Vec::new();
     let (n, lag) = match opts.order_lag {
         Some(given) => given,
-        None => order_and_lag(data, t_ini, &noise, &mut warnings)?,
+        None => order_and_lag(data, t_ini, &noise, &mut warnings, opts.rank.max_elements)?,
     };
     if t_ini < lag {
         return Err(HankelError::TIniBelowLag { t_ini, lag });
@@ -224,7 +224,7 @@ fn noisy_estimate(
             (m + p) * depth,
             cols,
         )?;
-        let nr = noisy_rank(data, depth, &noise)?;
+        let nr = noisy_rank(data, depth, &noise, opts.rank.max_elements)?;
         if nr.rank < needed {
             return Err(HankelError::NotExciting {
                 depth,
@@ -256,6 +256,7 @@ fn order_and_lag(
     t_ini: usize,
     noise: &NoiseReport,
     warnings: &mut Vec<String>,
+    max_elements: usize,
 ) -> Result<(usize, usize), HankelError> {
     let evidence = noise
         .order
@@ -270,15 +271,16 @@ fn order_and_lag(
             n.saturating_sub(1)
         ));
     }
-    let lag = noisy_lag(data, noise, n, evidence.depth.max(t_ini))?.ok_or_else(|| {
-        HankelError::OrderUndetermined {
-            depth: evidence.depth,
-            detail: format!(
-                "the noise edge finds order {n} at L = {} but no shallower depth reaches it",
-                evidence.depth
-            ),
-        }
-    })?;
+    let lag =
+        noisy_lag(data, noise, n, evidence.depth.max(t_ini), max_elements)?.ok_or_else(|| {
+            HankelError::OrderUndetermined {
+                depth: evidence.depth,
+                detail: format!(
+                    "the noise edge finds order {n} at L = {} but no shallower depth reaches it",
+                    evidence.depth
+                ),
+            }
+        })?;
     Ok((n, lag))
 }
 
@@ -303,8 +305,8 @@ fn data_or_model(
     };
     match estimator {
         Estimator::Ident => {
-            let model = ident::identify(data, n)?;
-            let (_, past) = past_basis(data, t_ini, r0)?;
+            let model = ident::identify(data, n, rank.max_elements)?;
+            let (_, past) = past_basis(data, t_ini, r0, rank.max_elements)?;
             let info = summary(m * depth + n, past);
             Ok((model.predictors(t_ini, t_max, info)?, Some(model)))
         }
@@ -323,17 +325,17 @@ fn data_or_model(
                 ..*rank
             };
             let mut pred = Predictors::new(data, t_ini, t_max, &ls)?;
-            let (basis, _) = past_basis(data, t_ini, r0)?;
+            let (basis, _) = past_basis(data, t_ini, r0, rank.max_elements)?;
             pred.restrict_to_behavior(basis);
             Ok((pred, None))
         }
         Estimator::Bcls | Estimator::Iv => {
             let g = if estimator == Estimator::Bcls {
-                gram::bcls(data, t_ini, t_max, n, &noise.sigma)?
+                gram::bcls(data, t_ini, t_max, n, &noise.sigma, rank.max_elements)?
             } else {
-                gram::iv(data, t_ini, t_max, n)?
+                gram::iv(data, t_ini, t_max, n, rank.max_elements)?
             };
-            let (basis, past) = past_basis(data, t_ini, r0)?;
+            let (basis, past) = past_basis(data, t_ini, r0, rank.max_elements)?;
             let mut pred =
                 Predictors::from_parts(t_ini, m, p, basis.clone(), g, summary(m * depth + n, past));
             pred.restrict_to_behavior(basis);
@@ -348,8 +350,10 @@ fn past_basis(
     data: &[Trajectory],
     t_ini: usize,
     rank: usize,
+    max_elements: usize,
 ) -> Result<(Mat<f64>, crate::RankInfo), HankelError> {
-    let mut xt = hankel_transposed(data, t_ini, RowLayout::PastFuture { t_ini });
+    let mut xt =
+        hankel_transposed_within(data, t_ini, RowLayout::PastFuture { t_ini }, max_elements)?;
     let (c, d0) = xt.shape();
     let r = qr_r(xt.as_mut(), faer::Par::Seq).transpose().to_owned();
     let svd = r
