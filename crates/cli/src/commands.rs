@@ -179,8 +179,24 @@ impl OutputArgs {
 
 /// Reads and validates a problem file.
 pub fn load(path: &Path) -> Result<Game, CliError> {
-    Ok(ProblemFile::load(path)?)
+    let game = ProblemFile::load(path)?;
+    release_freed_memory();
+    Ok(game)
 }
+
+/// Returns the heap the file's text and its parse freed to the system (the allocator keeps up to
+/// 256 MiB otherwise, see `main.rs`), so that it does not sit under the data matrices for the
+/// rest of the command.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn release_freed_memory() {
+    // SAFETY: malloc_trim only returns free heap pages; it is thread-safe.
+    unsafe {
+        libc::malloc_trim(0);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn release_freed_memory() {}
 
 /// Decodes a bincode payload of the given result kind into JSON.
 pub fn decode_any(kind: &str, payload: &[u8]) -> Result<serde_json::Value, CliError> {
