@@ -96,17 +96,32 @@ def _names(columns: Sequence[Any]) -> str:
 
 
 def _select(field: str, frame: Any, spec: Any, key: str) -> np.ndarray:
-    """The columns `spec` of a DataFrame: header names, or a half-open 0-based range
-    [start, end] of positions, as the problem file's ``u_columns``/``y_columns``."""
+    """The columns `spec` of a DataFrame: header names, a half-open 0-based range
+    [start, end] of positions, or an explicit list of positions ``{"indices": [4, 0]}``, as the
+    problem file's ``u_columns``/``y_columns``."""
     where = f"{field}.{key}"
     if spec is None:
         raise InputError(
-            f"{where}: a DataFrame needs {key} (column names, or a range [start, end])"
+            f"{where}: a DataFrame needs {key} (column names, a range [start, end], or "
+            '{"indices": [...]})'
         )
+    width = frame.shape[1]
+    if isinstance(spec, dict):
+        if set(spec) != {"indices"}:
+            raise InputError(f'{where}: a dict selection has the one key "indices"')
+        indices = list(spec["indices"])
+        for k in indices:
+            if not isinstance(k, (int, np.integer)) or isinstance(k, bool) or k < 0:
+                raise InputError(f"{where}: index {k!r} is not a 0-based column position")
+            if k >= width:
+                raise InputError(
+                    f"{where} names column {k}, past the last column: the DataFrame has "
+                    f"{width} columns (0-based 0..{max(width - 1, 0)})"
+                )
+        return frame.iloc[:, indices].to_numpy()
     if isinstance(spec, str):
         spec = [spec]
     spec = list(spec)
-    width = frame.shape[1]
     if len(spec) == 2 and all(
         isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in spec
     ):

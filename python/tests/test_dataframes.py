@@ -1,5 +1,5 @@
 """pandas DataFrames wherever arrays are accepted, columns chosen as in the problem file's data
-files (`u_columns`/`y_columns`: header names or a range [start, end])."""
+files (`u_columns`/`y_columns`: header names, a range [start, end] or {"indices": [...]})."""
 
 from __future__ import annotations
 
@@ -39,6 +39,17 @@ def test_columns_per_entry_and_by_range(frame, reference):
     ordered = frame[["t", "u1", "u2", "y1", "y2"]]
     parts["data"] = [{"frame": ordered, "u_columns": [1, 3], "y_columns": ["y1", "y2"]}]
     assert ddgame.Problem(**parts).solve(30).to_dict() == reference
+
+
+def test_columns_by_an_index_list(frame, reference):
+    parts = paper_arrays()
+    # The frame's columns are t, u1, y1, u2, y2: u is columns 1 and 3, y columns 2 and 4.
+    by_index = {"frame": frame, "u_columns": {"indices": [1, 3]}, "y_columns": {"indices": [2, 4]}}
+    parts["data"] = [by_index]
+    assert ddgame.Problem(**parts).solve(30).to_dict() == reference
+    parts["data"] = [{"frame": frame, "u_columns": {"indices": [1, 5]}, "y_columns": [2, 4]}]
+    with pytest.raises(ddgame.InputError, match=r"names column 5, past the last column"):
+        ddgame.Problem(**parts)
 
 
 def test_the_initial_window_from_frames(frame, reference):
