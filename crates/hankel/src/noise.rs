@@ -491,6 +491,31 @@ fn order_from_past(
     ))
 }
 
+/// The order n̂ the noise report decided and the lag: the shallowest depth, at most
+/// max(s, T_ini), at which the noise edge finds n̂ ([`noisy_lag`]).
+pub(crate) fn order_and_lag_of(
+    data: &[Trajectory],
+    noise: &NoiseReport,
+    t_ini: usize,
+    max_elements: usize,
+) -> Result<(usize, usize), HankelError> {
+    let ev = noise
+        .order
+        .as_ref()
+        .ok_or_else(|| HankelError::Argument("exact data have no noise edge".into()))?;
+    let n = ev.order;
+    let lag = noisy_lag(data, noise, n, ev.depth.max(t_ini), max_elements)?.ok_or_else(|| {
+        HankelError::OrderUndetermined {
+            depth: ev.depth,
+            detail: format!(
+                "the noise edge finds order {n} at L = {} but no shallower depth reaches it",
+                ev.depth
+            ),
+        }
+    })?;
+    Ok((n, lag))
+}
+
 /// The order the noise edge finds at each depth L = 1, 2, … up to `max_depth`, stopping at the
 /// first that reaches `order`: the lag of noisy data.
 pub fn noisy_lag(

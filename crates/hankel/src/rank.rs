@@ -260,19 +260,7 @@ impl RankReport {
         opts: &RankOptions,
         noise: &NoiseReport,
     ) -> Result<RankReport, HankelError> {
-        let ev = noise
-            .order
-            .as_ref()
-            .ok_or_else(|| HankelError::Argument("exact data have no noise edge".into()))?;
-        let n = ev.order;
-        let lag = crate::noisy_lag(data, noise, n, ev.depth.max(t_ini), opts.max_elements)?
-            .ok_or_else(|| HankelError::OrderUndetermined {
-                depth: ev.depth,
-                detail: format!(
-                    "the noise edge finds order {n} at L = {} but no shallower depth reaches it",
-                    ev.depth
-                ),
-            })?;
+        let (n, lag) = crate::noise::order_and_lag_of(data, noise, t_ini, opts.max_elements)?;
         let mut report = t_limit_search(data, t_ini, (n, lag), opts, Vec::new(), |depth| {
             noisy_probe(data, depth, opts, noise)
         })?;

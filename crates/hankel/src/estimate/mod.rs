@@ -25,7 +25,7 @@ use faer::Mat;
 use serde::{Deserialize, Serialize};
 
 use crate::data::{columns, hankel_transposed_within, RowLayout};
-use crate::noise::{noise_report, noisy_lag, noisy_rank, NoiseReport};
+use crate::noise::{noise_report, noisy_rank, NoiseReport};
 use crate::predict::{forced_rank, qr_r, PredictorInfo, Predictors};
 use crate::rank::{OrderLag, RankOptions};
 use crate::{predictors_for_horizon, HankelError, Tolerance};
@@ -258,12 +258,8 @@ fn order_and_lag(
     warnings: &mut Vec<String>,
     max_elements: usize,
 ) -> Result<(usize, usize), HankelError> {
-    let evidence = noise
-        .order
-        .as_ref()
-        .expect("noisy data have an order decision");
-    let n = evidence.order;
-    if evidence.weak {
+    let (n, lag) = crate::noise::order_and_lag_of(data, noise, t_ini, max_elements)?;
+    if let Some(evidence) = noise.order.as_ref().filter(|e| e.weak) {
         warnings.push(format!(
             "weak mode: the order n̂ = {n} rests on a singular value only {:.2}× the noise edge (margin {}); with fewer samples or more noise it would be read as {}",
             evidence.last_kept_ratio.unwrap_or(0.0),
@@ -271,16 +267,6 @@ fn order_and_lag(
             n.saturating_sub(1)
         ));
     }
-    let lag =
-        noisy_lag(data, noise, n, evidence.depth.max(t_ini), max_elements)?.ok_or_else(|| {
-            HankelError::OrderUndetermined {
-                depth: evidence.depth,
-                detail: format!(
-                    "the noise edge finds order {n} at L = {} but no shallower depth reaches it",
-                    evidence.depth
-                ),
-            }
-        })?;
     Ok((n, lag))
 }
 
