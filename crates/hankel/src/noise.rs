@@ -442,6 +442,29 @@ impl OrderEvidence {
     }
 }
 
+/// PO-MOESP's factor: the lower factor Z = Rᵀ of the data matrix with past and future length
+/// `past`, rows in [`RowLayout::FutureInputsFirst`] order, and its number of columns. Cost: one
+/// QR of a columns × 2s(m + p) matrix (threaded when large), refused beyond `max_elements`.
+pub(crate) fn past_future_factor(
+    data: &[Trajectory],
+    past: usize,
+    max_elements: usize,
+) -> Result<(Mat<f64>, usize), HankelError> {
+    let mut ht = hankel_transposed_within(
+        data,
+        2 * past,
+        RowLayout::FutureInputsFirst { past },
+        max_elements,
+    )?;
+    let (c, rows) = ht.shape();
+    let par = if c * rows * rows > 50_000_000 {
+        faer::get_global_parallelism()
+    } else {
+        faer::Par::Seq
+    };
+    Ok((qr_r(ht.as_mut(), par).transpose().to_owned(), c))
+}
+
 /// The order from the whitened past projection at past length `past` (step 2 of the module
 /// docs). Cost: one QR of a columns × 2s(m + p) matrix and small decompositions.
 fn order_from_past(
@@ -450,16 +473,8 @@ fn order_from_past(
     (m, p): (usize, usize),
     max_elements: usize,
 ) -> Result<OrderEvidence, HankelError> {
-    let depth = 2 * past;
-    let mut ht = hankel_transposed_within(
-        data,
-        depth,
-        RowLayout::FutureInputsFirst { past },
-        max_elements,
-    )?;
-    let c = ht.nrows();
-    let r = qr_r(ht.as_mut(), faer::Par::Seq);
-    let z = r.transpose();
+    let (z, c) = past_future_factor(data, past, max_elements)?;
+    let z = z.as_ref();
     let (sm, sp, k) = (past * m, past * p, past * (m + p));
     let yf = sm + k;
     let l32 = z.get(yf..yf + sp, sm..sm + k).to_owned();

@@ -21,7 +21,7 @@
 use ddgame_game::Trajectory;
 use faer::{Col, Mat, MatRef, Par};
 
-use crate::data::{columns, hankel_transposed_within, RowLayout};
+use crate::data::columns;
 use crate::estimate::model::Model;
 use crate::predict::qr_r;
 use crate::HankelError;
@@ -66,21 +66,7 @@ fn l32(
     (m, p): (usize, usize),
     max_elements: usize,
 ) -> Result<Mat<f64>, HankelError> {
-    let depth = 2 * past;
-    let mut ht = hankel_transposed_within(
-        data,
-        depth,
-        RowLayout::FutureInputsFirst { past },
-        max_elements,
-    )?;
-    let rows = ht.ncols();
-    let par = if ht.nrows() * rows * rows > 50_000_000 {
-        faer::get_global_parallelism()
-    } else {
-        Par::Seq
-    };
-    let r = qr_r(ht.as_mut(), par);
-    let z = r.transpose();
+    let (z, _) = crate::noise::past_future_factor(data, past, max_elements)?;
     let (sm, sp) = (past * m, past * p);
     let yf = sm + past * (m + p);
     Ok(z.get(yf..yf + sp, sm..sm + past * (m + p)).to_owned())
