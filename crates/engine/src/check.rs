@@ -103,7 +103,7 @@ pub fn check(game: &Game, opts: &CheckOptions) -> Result<(CheckDoc, RankReport),
         ));
     }
     let noise = noise_report(&game.data, rank_opts.max_elements)?;
-    let report = if noise.exact || rank_opts.tol != ddgame_hankel::Tolerance::Default {
+    let report = if rank_opts.decided_by_tolerance(&noise) {
         RankReport::analyze(&game.data, game.t_ini, &rank_opts)?
     } else {
         RankReport::analyze_noisy(&game.data, game.t_ini, &rank_opts, &noise)?

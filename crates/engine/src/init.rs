@@ -11,6 +11,8 @@ use ddgame_game::Rows;
 use faer::{Mat, MatRef};
 use serde::{Deserialize, Serialize};
 
+use ddgame_hankel::{noise_report, OrderLag};
+
 use crate::check::{check, CheckOptions};
 use crate::{DataOptions, Error};
 
@@ -156,21 +158,25 @@ pub fn init(
             exogenous: None,
         })
     };
-    // The files are read again through the problem file, as every later command reads them.
-    let probe = draft(1)?.into_game(base_dir)?;
+    let t_ini = match opts.t_ini {
+        TIni::Auto => {
+            // The files are read through a one-sample draft, as every later command reads them;
+            // order and lag do not depend on the window.
+            let probe = draft(1)?.into_game(base_dir)?;
+            let rank = opts.data.rank_options()?;
+            let noise = noise_report(&probe.data, rank.max_elements)?;
+            OrderLag::of_record(&probe.data, &rank, &noise)?.lag.max(1)
+        }
+        TIni::Fixed(t) => t,
+    };
+    let file = draft(t_ini)?;
+    // The check of the file as written: its window judged, a T_ini below the lag among the
+    // warnings.
+    let game = file.clone().into_game(base_dir)?;
     let check_opts = CheckOptions {
         data: opts.data.clone(),
         ..Default::default()
     };
-    let (doc, _) = check(&probe, &check_opts)?;
-    let t_ini = match opts.t_ini {
-        TIni::Auto => doc.lag.max(1),
-        TIni::Fixed(t) => t,
-    };
-    let file = draft(t_ini)?;
-    // The probe's warnings were about its one-sample window; judge the written one (a T_ini
-    // below the lag among them).
-    let game = file.clone().into_game(base_dir)?;
     let (doc, _) = check(&game, &check_opts)?;
     let warnings = doc.warnings.clone();
     let placeholders = (0..opts.inputs.len())

@@ -55,6 +55,12 @@ impl Default for RankOptions {
 }
 
 impl RankOptions {
+    /// Whether the ranks of a record with this noise report are decided by the tolerance (exact
+    /// data, or a tolerance the caller set) rather than against the noise.
+    pub fn decided_by_tolerance(&self, noise: &crate::NoiseReport) -> bool {
+        noise.exact || self.tol != Tolerance::Default
+    }
+
     /// Refuses a data matrix larger than the budget before it is allocated.
     pub(crate) fn admit(&self, what: &str, rows: usize, cols: usize) -> Result<(), HankelError> {
         admit(self.max_elements, what, rows, cols)
@@ -499,5 +505,24 @@ impl OrderLag {
         let mut probes = Vec::new();
         let (order, lag) = order_and_lag(data, opts, &mut probes)?;
         Ok(OrderLag { order, lag, probes })
+    }
+
+    /// Order and lag whatever the record: by the tolerance ([`OrderLag::analyze`]) where
+    /// [`RankOptions::decided_by_tolerance`], else against the noise of `noise` (the lag searched
+    /// no deeper than the report's past length s; no probes listed).
+    pub fn of_record(
+        data: &[Trajectory],
+        opts: &RankOptions,
+        noise: &crate::NoiseReport,
+    ) -> Result<OrderLag, HankelError> {
+        if opts.decided_by_tolerance(noise) {
+            return OrderLag::analyze(data, opts);
+        }
+        let (order, lag) = crate::noise::order_and_lag_of(data, noise, 1, opts.max_elements)?;
+        Ok(OrderLag {
+            order,
+            lag,
+            probes: Vec::new(),
+        })
     }
 }

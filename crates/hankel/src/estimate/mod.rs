@@ -144,8 +144,7 @@ pub fn estimate(
         ));
     }
     let noise = noise_report(data, opts.rank.max_elements)?;
-    let decided_by_tolerance = noise.exact || opts.rank.tol != Tolerance::Default;
-    if decided_by_tolerance {
+    if opts.rank.decided_by_tolerance(&noise) {
         return exact_estimate(data, t_ini, t_max, opts, noise);
     }
     noisy_estimate(data, t_ini, t_max, opts, noise)
