@@ -13,6 +13,15 @@ use faer::{Accum, Col, Mat, Par};
 
 pub use ddgame_testkit::paper_game;
 
+/// The estimators the noisy-record benchmarks compare, `auto` aside.
+pub const ESTIMATORS: [ddgame_hankel::Estimator; 5] = [
+    ddgame_hankel::Estimator::Cut,
+    ddgame_hankel::Estimator::Ls,
+    ddgame_hankel::Estimator::Bcls,
+    ddgame_hankel::Estimator::Iv,
+    ddgame_hankel::Estimator::Ident,
+];
+
 /// A game ready for Algorithm 1: the players, the offline data and its predictors.
 pub struct Prepared {
     pub players: Vec<Player>,

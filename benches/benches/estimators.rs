@@ -7,17 +7,11 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use ddgame_hankel::{estimate, EstimateOptions, Estimator};
+use ddgame_benches::ESTIMATORS;
+use ddgame_hankel::{estimate, EstimateOptions};
 use ddgame_testkit::{noisy::with_output_noise, paper_game};
 
 const T_MAX: usize = 20;
-const ESTIMATORS: [Estimator; 5] = [
-    Estimator::Cut,
-    Estimator::Ls,
-    Estimator::Bcls,
-    Estimator::Iv,
-    Estimator::Ident,
-];
 
 fn estimators(c: &mut Criterion) {
     let mut g = c.benchmark_group("estimate_noisy_T20");

@@ -5,18 +5,11 @@
 //!
 //! `cargo run --release -p ddgame-benches --example estimator_errors`
 
+use ddgame_benches::ESTIMATORS;
 use ddgame_engine::{solve, SolveOptions};
 use ddgame_game::Game;
 use ddgame_hankel::Estimator;
 use ddgame_testkit::{noisy::with_output_noise, paper_game};
-
-const ESTIMATORS: [Estimator; 5] = [
-    Estimator::Cut,
-    Estimator::Ls,
-    Estimator::Bcls,
-    Estimator::Iv,
-    Estimator::Ident,
-];
 
 fn k1(game: &Game, estimator: Estimator) -> Vec<f64> {
     let mut opts = SolveOptions {

@@ -153,8 +153,7 @@ fn the_rank_tolerance_has_one_json_shape() {
 /// The paper's problem with its record cut to `samples` and, if `keep_system` is false, without
 /// its known system: written into a scratch folder.
 fn paper_cut(name: &str, samples: usize, keep_system: bool) -> PathBuf {
-    let mut doc: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(paper()).unwrap()).unwrap();
+    let mut doc = paper_json();
     for field in ["u", "y"] {
         let rows = doc["data"][0][field].as_array_mut().unwrap();
         rows.truncate(samples);
@@ -162,11 +161,31 @@ fn paper_cut(name: &str, samples: usize, keep_system: bool) -> PathBuf {
     if !keep_system {
         doc.as_object_mut().unwrap().remove("system");
     }
+    write_problem(name, &doc)
+}
+
+/// `doc` (a problem file's JSON) written into a scratch folder.
+fn write_problem(name: &str, doc: &serde_json::Value) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("problem.json");
     std::fs::write(&path, doc.to_string()).unwrap();
     path
+}
+
+fn paper_json() -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(paper()).unwrap()).unwrap()
+}
+
+/// `simulate FILE ARGS -o OUT` of the binary, which must succeed.
+fn simulate(file: &Path, args: &[&str], out: &Path) {
+    let (code, _, err) = run(&[
+        &["simulate", file.to_str().unwrap()],
+        args,
+        &["-o", out.to_str().unwrap()],
+    ]
+    .concat());
+    assert_eq!(code, 0, "{err}");
 }
 
 #[test]
@@ -220,19 +239,6 @@ fn report_says_why_the_known_game_is_not_compared() {
     assert!(out.contains("known game J^i(x1) = "), "{out}");
 }
 
-/// `doc` (a problem file's JSON) written into a scratch folder.
-fn write_problem(name: &str, doc: &serde_json::Value) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("problem.json");
-    std::fs::write(&path, doc.to_string()).unwrap();
-    path
-}
-
-fn paper_json() -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(paper()).unwrap()).unwrap()
-}
-
 #[test]
 fn a_wrong_size_q_is_reported_against_its_own_field() {
     let eye3 = serde_json::json!([[1, 0, 0], [0, 1, 0], [0, 0, 1]]);
@@ -258,15 +264,7 @@ fn swapped_inputs_and_outputs_are_suggested() {
     doc["system"]["d"] = serde_json::json!([[0.0, 0.0], [0.0, 0.0]]);
     let strictly_proper = write_problem("flags_swap", &doc);
     let simulated = strictly_proper.with_file_name("simulated.json");
-    let (code, _, err) = run(&[
-        "simulate",
-        strictly_proper.to_str().unwrap(),
-        "--lengths",
-        "300",
-        "-o",
-        simulated.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    simulate(&strictly_proper, &["--lengths", "300"], &simulated);
     let mut doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&simulated).unwrap()).unwrap();
     for part in ["/data/0", "/initial"] {
@@ -295,15 +293,7 @@ fn a_t_limit_the_probe_budget_capped_does_not_cap_the_report() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("flags_capped_search");
     std::fs::create_dir_all(&dir).unwrap();
     let long = dir.join("long.json");
-    let (code, _, err) = run(&[
-        "simulate",
-        paper().to_str().unwrap(),
-        "--lengths",
-        "30000",
-        "-o",
-        long.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    simulate(&paper(), &["--lengths", "30000"], &long);
     let out_dir = dir.join("out");
     let (code, out, err) = run(&[
         "report",
@@ -330,17 +320,11 @@ fn a_noisy_record_keeps_to_the_memory_budget_too() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("flags_noisy_budget");
     std::fs::create_dir_all(&dir).unwrap();
     let noisy = dir.join("noisy.json");
-    let (code, _, err) = run(&[
-        "simulate",
-        paper().to_str().unwrap(),
-        "--lengths",
-        "2000",
-        "--output-noise",
-        "0.01",
-        "-o",
-        noisy.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    simulate(
+        &paper(),
+        &["--lengths", "2000", "--output-noise", "0.01"],
+        &noisy,
+    );
     let file = noisy.to_str().unwrap();
     for args in [
         vec!["check", file],
