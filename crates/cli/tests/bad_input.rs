@@ -3,6 +3,8 @@
 //! what is wrong with it. Bad problem files are the paper's `testdata/paper/problem.json` with one
 //! thing broken, written into a scratch folder under the target directory.
 
+mod common;
+
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -29,15 +31,6 @@ fn paper_value() -> &'static Value {
 }
 
 /// A fresh, empty scratch folder for one case.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("bad_input")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    dir
-}
-
 /// Writes the paper's problem file with `edit` applied into `dir`; returns its path.
 fn problem_with(dir: &Path, edit: impl FnOnce(&mut Value)) -> PathBuf {
     let mut v = paper_value().clone();
@@ -990,7 +983,7 @@ fn known_prints_finite_and_infinite_equilibria() {
 
 #[test]
 fn bincode_results_show_as_the_same_json() {
-    let dir = scratch("roundtrip");
+    let dir = common::scratch("bad_input", "roundtrip");
     // `check` probes every depth of the data: on the first 200 samples, to stay quick.
     let short = os(&problem_with(&dir, short_data));
     let commands: [(&[&str], String); 5] = [
@@ -1017,7 +1010,7 @@ fn bincode_results_show_as_the_same_json() {
 
 #[test]
 fn simulate_writes_a_problem_file_that_checks() {
-    let dir = scratch("simulate");
+    let dir = common::scratch("bad_input", "simulate");
     let file = dir.join("sim.json");
     let out = run(with(
         &["simulate"],
@@ -1965,7 +1958,7 @@ fn bad_inputs_exit_with_their_status_and_name_what_is_wrong() {
                     skipped.lock().unwrap().push(case.name);
                     continue;
                 }
-                let dir = scratch(&format!("hostile{idx:03}"));
+                let dir = common::scratch("bad_input", &format!("hostile{idx:03}"));
                 let args = (case.args)(&dir);
                 let start = std::time::Instant::now();
                 let out = run_bounded(&args);

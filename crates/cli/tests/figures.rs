@@ -1,7 +1,9 @@
 //! The figure flags shared by `check --plot`, `sweep --plot` and `report`, on the paper's
 //! example: what they change in the files written, and how bad values are reported.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Command, Output};
 
 const BIN: &str = env!("CARGO_BIN_EXE_ddgame");
@@ -14,15 +16,6 @@ fn paper() -> String {
 }
 
 /// A fresh, empty scratch folder.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("figures")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    dir
-}
-
 fn run(args: &[&str]) -> Output {
     Command::new(BIN).args(args).output().expect("run ddgame")
 }
@@ -51,7 +44,7 @@ fn svg(path: &Path) -> String {
 
 #[test]
 fn report_draws_with_the_figure_flags() {
-    let dir = scratch("report");
+    let dir = common::scratch("figures", "report");
     let out = dir.to_string_lossy().into_owned();
     ok(&[
         "report",
@@ -123,7 +116,7 @@ fn report_draws_with_the_figure_flags() {
 
 #[test]
 fn sweep_plot_takes_the_cost_scale_and_no_clip() {
-    let dir = scratch("sweep");
+    let dir = common::scratch("figures", "sweep");
     let out = dir.to_string_lossy().into_owned();
     ok(&[
         "sweep",
@@ -146,7 +139,7 @@ fn sweep_plot_takes_the_cost_scale_and_no_clip() {
 
 #[test]
 fn check_plot_draws_a_chosen_depth_computed_on_demand() {
-    let dir = scratch("check");
+    let dir = common::scratch("figures", "check");
     let out = dir.to_string_lossy().into_owned();
     ok(&[
         "check",
@@ -168,7 +161,7 @@ fn check_plot_draws_a_chosen_depth_computed_on_demand() {
 
 #[test]
 fn bad_figure_flags_name_themselves() {
-    let dir = scratch("bad");
+    let dir = common::scratch("figures", "bad");
     let out = dir.to_string_lossy().into_owned();
     let sweep = ["sweep", "--t-max", "3"];
     // A shallow search for t_limit keeps the debug build quick.

@@ -5,6 +5,8 @@
 //! moment within (a little more than) the time a whole run takes, and checks the file after
 //! each kill. Bounded: [`ROUNDS`] kills per command and [`BUDGET`] of wall time in all.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -15,15 +17,6 @@ const BUDGET: Duration = Duration::from_secs(30);
 
 fn paper() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/paper/problem.json")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("kill")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
 }
 
 /// A small xorshift generator seeded from the clock: each run kills at other moments.
@@ -74,7 +67,7 @@ fn run_killed(args: &[String], after: Duration) {
 #[test]
 fn a_killed_output_is_the_previous_result_or_the_new_one_whole() {
     let start = Instant::now();
-    let dir = scratch("output");
+    let dir = common::scratch("kill", "output");
     let out = dir.join("result.json");
     let args = |horizon: &str| -> Vec<String> {
         [
@@ -141,7 +134,7 @@ fn whole(name: &str, bytes: &[u8]) -> bool {
 #[test]
 fn a_killed_report_leaves_every_file_whole() {
     let start = Instant::now();
-    let dir = scratch("report");
+    let dir = common::scratch("kill", "report");
     let args: Vec<String> = [
         "report",
         &paper().display().to_string(),

@@ -2,6 +2,8 @@
 //! through `--profile`, the same profile with one player's first-stage gains moved by 1 % is
 //! not, and bad profiles and flags exit 2 with a message that names the field or flag.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -11,15 +13,6 @@ const BIN: &str = env!("CARGO_BIN_EXE_ddgame");
 
 fn paper() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../testdata/paper/problem.json")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .join("verify")
-        .join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch folder");
-    dir
 }
 
 fn run(args: &[&str]) -> Output {
@@ -59,7 +52,7 @@ fn regrets(doc: &Value) -> Vec<(f64, f64)> {
 
 #[test]
 fn a_solution_is_certified_through_a_profile_file_and_a_perturbed_one_is_not() {
-    let dir = scratch("profile");
+    let dir = common::scratch("verify", "profile");
     let file = paper();
     let file = file.to_str().unwrap();
     let s = dir.join("s.json");
@@ -111,7 +104,7 @@ fn a_solution_is_certified_through_a_profile_file_and_a_perturbed_one_is_not() {
 
 #[test]
 fn a_stationary_profile_file_is_the_receding_horizon_certificate() {
-    let dir = scratch("stationary");
+    let dir = common::scratch("verify", "stationary");
     let file = paper();
     let file = file.to_str().unwrap();
     let sweep = json_of(&run(&["sweep", file, "--t-max", "20"]));
@@ -135,7 +128,7 @@ fn fails_with(args: &[&str], needle: &str) {
 
 #[test]
 fn bad_profiles_and_flags_exit_2_naming_the_field() {
-    let dir = scratch("bad");
+    let dir = common::scratch("verify", "bad");
     let file = paper();
     let file = file.to_str().unwrap();
     // T_ini = 2, m = 2, p = 2: d_0 = 8, d_1 = 10.
