@@ -175,25 +175,29 @@ pub fn write_file(flag: &str, path: &Path, bytes: &[u8]) -> Result<(), CliError>
         .map_err(|e| CliError::input(format!("{flag} {}: {e}", path.display())))
 }
 
-/// Refuses to write `output` (chosen by `flag`) when it is the file `input`: the same path once
-/// links are resolved, or the same file by another name (a hard link). An `output` that does
-/// not exist yet is never the input.
-pub fn refuse_overwrite(input: &Path, output: &Path, flag: &str) -> Result<(), CliError> {
-    let same_path = match (std::fs::canonicalize(input), std::fs::canonicalize(output)) {
+/// Whether `a` and `b` are one file: the same path once links are resolved, or the same file by
+/// another name (a hard link). A path that does not exist is no other file.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    let same_path = match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
         (Ok(a), Ok(b)) => a == b,
         _ => false,
     };
     #[cfg(unix)]
-    let same_file = {
+    let same_inode = {
         use std::os::unix::fs::MetadataExt;
-        match (std::fs::metadata(input), std::fs::metadata(output)) {
+        match (std::fs::metadata(a), std::fs::metadata(b)) {
             (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
             _ => false,
         }
     };
     #[cfg(not(unix))]
-    let same_file = false;
-    if same_path || same_file {
+    let same_inode = false;
+    same_path || same_inode
+}
+
+/// Refuses to write `output` (chosen by `flag`) when it is the file `input` ([`same_file`]).
+pub fn refuse_overwrite(input: &Path, output: &Path, flag: &str) -> Result<(), CliError> {
+    if same_file(input, output) {
         return Err(CliError::input(format!(
             "{flag} {}: is the input problem file {}; writing the result there would destroy \
              the input: choose another file",

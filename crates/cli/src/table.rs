@@ -102,10 +102,11 @@ pub fn solve_table(game: &Game, doc: &SolveDoc) -> Table {
     }
     let gains = header.len() - 3;
     header.extend(["L".into(), "cost".into()]);
+    let inputs = input_rows(game);
     let mut rows = Vec::new();
     for st in &doc.stages {
-        for (row, (i, name, r)) in input_rows(game).into_iter().enumerate() {
-            let mut cells = vec![st.stage.to_string(), name, r.to_string()];
+        for (row, &(i, ref name, r)) in inputs.iter().enumerate() {
+            let mut cells = vec![st.stage.to_string(), name.clone(), r.to_string()];
             cells.extend(st.k[row].iter().map(|&x| number(x)));
             cells.resize(3 + gains, String::new());
             cells.push(number(st.l[row]));
@@ -127,10 +128,11 @@ pub fn sweep_table(game: &Game, doc: &SweepDoc) -> Table {
     if truth.is_some() {
         header.extend(["true_cost".into(), "true_gap".into()]);
     }
+    let inputs = input_rows(game);
     let mut rows = Vec::new();
     for (t, h) in doc.horizons.iter().enumerate() {
-        for (row, (i, name, r)) in input_rows(game).into_iter().enumerate() {
-            let mut cells = vec![h.horizon.to_string(), name, r.to_string()];
+        for (row, &(i, ref name, r)) in inputs.iter().enumerate() {
+            let mut cells = vec![h.horizon.to_string(), name.clone(), r.to_string()];
             cells.extend(h.k1[row].iter().map(|&x| number(x)));
             cells.push(number(h.l1[row]));
             cells.push(optional(h.closed_loop_cost[i]));

@@ -28,7 +28,7 @@ pub fn run(a: InitArgs, quiet: bool) -> Result<(), CliError> {
     let base_dir = match &a.output {
         Some(out) => {
             for (flag, data) in [("--u", &a.opts.u), ("--y", &a.opts.y)] {
-                if same_file(out, data) {
+                if crate::output::same_file(out, data) {
                     return Err(CliError::input(format!(
                         "--output {}: is the data file given to {flag}; choose another file",
                         out.display()
@@ -72,13 +72,6 @@ fn summary(doc: &InitDoc) -> String {
         doc.placeholders.join(", ")
     ));
     out
-}
-
-fn same_file(a: &Path, b: &Path) -> bool {
-    matches!(
-        (std::fs::canonicalize(a), std::fs::canonicalize(b)),
-        (Ok(a), Ok(b)) if a == b
-    )
 }
 
 /// `target` as a path relative to the folder `base`, as the problem file will name it.
