@@ -188,16 +188,29 @@ fn simulate(file: &Path, args: &[&str], out: &Path) {
     assert_eq!(code, 0, "{err}");
 }
 
+/// `report FILE --t-max T --out-dir OUT` of the binary: its exit code, stdout, stderr, and
+/// the report.json it wrote (null when none).
+fn report(file: &Path, t_max: &str, out_dir: &Path) -> (i32, String, String, serde_json::Value) {
+    let (code, out, err) = run(&[
+        "report",
+        file.to_str().unwrap(),
+        "--t-max",
+        t_max,
+        "--out-dir",
+        out_dir.to_str().unwrap(),
+    ]);
+    let doc = std::fs::read_to_string(out_dir.join("report.json"))
+        .map(|text| serde_json::from_str(&text).unwrap())
+        .unwrap_or(serde_json::Value::Null);
+    (code, out, err, doc)
+}
+
 #[test]
 fn report_caps_t_max_at_t_limit_with_a_note() {
     let file = paper_cut("flags_cap", 60, true);
     let out_dir = file.with_file_name("out");
-    let args = ["report", file.to_str().unwrap(), "--t-max", "500"];
-    let (code, out, err) = run(&[&args[..], &["--out-dir", out_dir.to_str().unwrap()]].concat());
+    let (code, out, err, report) = report(&file, "500", &out_dir);
     assert_eq!(code, 0, "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_dir.join("report.json")).unwrap())
-            .unwrap();
     let t_limit = report["check"]["t_limit"].as_u64().unwrap();
     assert!(t_limit < 500);
     assert_eq!(
@@ -213,28 +226,14 @@ fn report_caps_t_max_at_t_limit_with_a_note() {
 fn report_says_why_the_known_game_is_not_compared() {
     let file = paper_cut("flags_known", 60, false);
     let out_dir = file.with_file_name("out");
-    let (code, out, err) = run(&[
-        "report",
-        file.to_str().unwrap(),
-        "--t-max",
-        "3",
-        "--out-dir",
-        out_dir.to_str().unwrap(),
-    ]);
+    let (code, out, err, _) = report(&file, "3", &out_dir);
     assert_eq!(code, 0, "{err}");
     assert!(
         out.contains("known game J^i(x1): not compared, the file gives no \"system\""),
         "{out}"
     );
     let file = paper_cut("flags_known_given", 60, true);
-    let (_, out, _) = run(&[
-        "report",
-        file.to_str().unwrap(),
-        "--t-max",
-        "3",
-        "--out-dir",
-        out_dir.to_str().unwrap(),
-    ]);
+    let (_, out, _, _) = report(&file, "3", &out_dir);
     assert!(!out.contains("not compared"), "{out}");
     assert!(out.contains("known game J^i(x1) = "), "{out}");
 }
@@ -295,18 +294,8 @@ fn a_t_limit_the_probe_budget_capped_does_not_cap_the_report() {
     let long = dir.join("long.json");
     simulate(&paper(), &["--lengths", "30000"], &long);
     let out_dir = dir.join("out");
-    let (code, out, err) = run(&[
-        "report",
-        long.to_str().unwrap(),
-        "--t-max",
-        "40",
-        "--out-dir",
-        out_dir.to_str().unwrap(),
-    ]);
+    let (code, out, err, report) = report(&long, "40", &out_dir);
     assert_eq!(code, 0, "{err}");
-    let report: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out_dir.join("report.json")).unwrap())
-            .unwrap();
     assert_eq!(report["check"]["t_limit_capped"], true);
     let t_limit = report["check"]["t_limit"].as_u64().unwrap();
     assert!(t_limit < 40, "t_limit {t_limit}");
